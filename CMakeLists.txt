@@ -1,0 +1,73 @@
+cmake_minimum_required(VERSION 3.22)
+project(pcbench VERSION 0.1.0 LANGUAGES C CXX)  # C: for FindMPI, see below
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+endif()
+
+option(PCB_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(PCB_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(PCB_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nanoflann REQUIRED)
+find_package(Threads REQUIRED)
+# Debian's VTK (pulled in by PCLConfig) names MPI::MPI_C without finding MPI itself.
+find_package(MPI QUIET COMPONENTS C)
+find_package(PCL 1.13 REQUIRED COMPONENTS common io filters)
+find_package(Open3D REQUIRED)
+
+set(PCB_WARNINGS -Wall -Wextra)
+if(PCB_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# Build provenance (git commit + dirty flag), regenerated on every build, rewritten only when it
+# changes so nothing recompiles needlessly.
+set(PCB_BUILD_INFO ${CMAKE_BINARY_DIR}/generated/build_info.cpp)
+add_custom_target(pcb_build_info
+  COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR} -DOUT=${PCB_BUILD_INFO}
+          -DVERSION=${PROJECT_VERSION} -DCOMPILER=${CMAKE_CXX_COMPILER_ID}-${CMAKE_CXX_COMPILER_VERSION}
+          -DPCL_VER=${PCL_VERSION} -DOPEN3D_VER=${Open3D_VERSION}
+          -P ${CMAKE_SOURCE_DIR}/cmake/build_info.cmake
+  BYPRODUCTS ${PCB_BUILD_INFO}
+  COMMENT "Recording build provenance")
+
+file(GLOB PCB_SOURCES CONFIGURE_DEPENDS
+  core/*.cpp methods/*/*.cpp metrics/*.cpp datasets/*.cpp harness/*.cpp)
+list(FILTER PCB_SOURCES EXCLUDE REGEX ".*/harness/main\\.cpp$")
+
+# One object library: self-registering adapters stay linked (a static archive would drop them).
+add_library(pcb_objects OBJECT ${PCB_SOURCES} ${PCB_BUILD_INFO})
+add_dependencies(pcb_objects pcb_build_info)
+target_include_directories(pcb_objects PUBLIC ${CMAKE_SOURCE_DIR})
+target_include_directories(pcb_objects SYSTEM PUBLIC ${PCL_INCLUDE_DIRS})
+target_compile_definitions(pcb_objects PUBLIC ${PCL_DEFINITIONS})
+target_compile_options(pcb_objects PRIVATE ${PCB_WARNINGS})
+target_link_libraries(pcb_objects PUBLIC
+  Eigen3::Eigen nlohmann_json::nlohmann_json CLI11::CLI11 nanoflann::nanoflann Threads::Threads
+  ${PCL_LIBRARIES} Open3D::Open3D)
+
+add_executable(pcbench harness/main.cpp)
+target_compile_options(pcbench PRIVATE ${PCB_WARNINGS})
+target_link_libraries(pcbench PRIVATE pcb_objects)
+
+if(PCB_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(PCB_BUILD_BENCHMARKS AND EXISTS ${CMAKE_SOURCE_DIR}/benchmarks/CMakeLists.txt)
+  add_subdirectory(benchmarks)
+endif()

@@ -1,0 +1,64 @@
+#include "core/fs.hpp"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "core/error.hpp"
+
+namespace pcb {
+
+namespace fs = std::filesystem;
+
+namespace {
+std::atomic<uint64_t> temp_counter{0};
+}
+
+void atomic_write(const std::string& path, const std::function<void(std::ostream&)>& fill,
+                  bool binary) {
+    const fs::path target(path);
+    std::error_code ec;
+    if (target.has_parent_path()) fs::create_directories(target.parent_path(), ec);
+    const std::string tmp = path + ".tmp-" + std::to_string(::getpid()) + "-" +
+                            std::to_string(temp_counter.fetch_add(1));
+    try {
+        std::ofstream out(tmp, binary ? std::ios::binary | std::ios::trunc : std::ios::trunc);
+        if (!out) throw Error(path + ": cannot open '" + tmp + "' for writing");
+        fill(out);
+        out.flush();
+        if (!out) throw Error(path + ": write failed (disk full?)");
+        out.close();
+        if (std::rename(tmp.c_str(), path.c_str()) != 0)
+            throw Error(path + ": cannot rename temporary file into place");
+    } catch (...) {
+        fs::remove(tmp, ec);
+        throw;
+    }
+}
+
+void atomic_write_string(const std::string& path, const std::string& content) {
+    atomic_write(path, [&](std::ostream& out) { out << content; }, true);
+}
+
+std::string read_file(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw Error(path + ": cannot open for reading");
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+}
+
+bool is_atomic_temp_name(const std::string& name) { return name.find(".tmp-") != std::string::npos; }
+
+std::string lower_extension(const std::string& path) {
+    std::string ext = fs::path(path).extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+    return ext;
+}
+
+}  // namespace pcb

@@ -1,0 +1,38 @@
+// Nearest-neighbour index over float points (nanoflann k-d tree). Distances handed out are
+// recomputed in double from the found index, so metric sums do not inherit float rounding of
+// the squared distance.
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include "core/types.hpp"
+
+namespace pcb {
+
+class KdTree {
+public:
+    explicit KdTree(const std::vector<Vec3f>& points);  // keeps a reference: points must outlive
+    ~KdTree();
+    KdTree(const KdTree&) = delete;
+    KdTree& operator=(const KdTree&) = delete;
+
+    /// Index of the nearest point to q (ties: whichever nanoflann visits first).
+    size_t nearest(const Vec3f& q) const;
+    /// Indices of the k nearest points, nearest first.
+    std::vector<size_t> knn(const Vec3f& q, size_t k) const;
+    size_t size() const { return points_.size(); }
+    const Vec3f& point(size_t i) const { return points_[i]; }
+
+private:
+    struct Impl;
+    const std::vector<Vec3f>& points_;
+    std::unique_ptr<Impl> impl_;
+};
+
+/// For every query point, the Euclidean distance (double) to its nearest point in `target`.
+/// Parallel over `threads` threads; the result does not depend on the thread count.
+std::vector<double> nn_distances(const std::vector<Vec3f>& queries, const KdTree& target,
+                                 int threads = 1);
+
+}  // namespace pcb

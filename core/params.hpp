@@ -1,0 +1,77 @@
+// Typed parameter schema: every method, metric and dataset generator declares its parameters
+// (name, type, default, range or choices, unit, one-line doc). The schema validates manifests
+// before any run, prints `pcbench list`, and resolves defaults.
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace pcb {
+
+using json = nlohmann::json;
+
+enum class ParamType { boolean, integer, real, string };
+const char* to_string(ParamType t);
+
+/// Allowed values of one parameter.
+struct Constraint {
+    std::optional<double> min, max;
+    bool min_exclusive = false, max_exclusive = false;
+    std::vector<std::string> choices;  // strings only
+    std::string describe() const;      // "> 0", "in [0, 1]", "one of a|b", "any"
+};
+
+Constraint any();
+Constraint positive();                 // > 0
+Constraint at_least(double lo);        // >= lo
+Constraint in_range(double lo, double hi);  // [lo, hi]
+Constraint in_open_closed(double lo, double hi);  // (lo, hi]
+Constraint one_of(std::vector<std::string> choices);
+
+struct ParamSpec {
+    std::string name;
+    ParamType type = ParamType::real;
+    json default_value;
+    Constraint constraint;
+    std::string doc;
+    std::string unit;  // "m", "deg", "points", "" when unitless
+
+    /// Checks and normalises one value (an integer given for a real becomes a real; a real with
+    /// an integral value given for an integer becomes an integer). Returns an empty string when
+    /// valid, else what was expected.
+    std::string check(json& value) const;
+};
+
+ParamSpec param(std::string name, double def, Constraint c, std::string doc, std::string unit = "");
+ParamSpec param(std::string name, int def, Constraint c, std::string doc, std::string unit = "");
+ParamSpec param(std::string name, bool def, std::string doc);
+ParamSpec param(std::string name, const char* def, Constraint c, std::string doc);
+
+/// Resolved parameters: every declared name present, typed and in range.
+class Params {
+public:
+    Params() = default;
+    explicit Params(json values) : values_(std::move(values)) {}
+    double real(const std::string& name) const;
+    int64_t integer(const std::string& name) const;
+    bool boolean(const std::string& name) const;
+    std::string str(const std::string& name) const;
+    const json& values() const { return values_; }
+
+private:
+    const json& at(const std::string& name) const;
+    json values_ = json::object();
+};
+
+/// Validates `given` (a JSON object) against `specs`, fills defaults, and returns the full set.
+/// Throws pcb::ManifestError "<where>/<name>: <what was expected>" for an unknown name
+/// (listing the known ones), a wrong type or an out-of-range value.
+Params resolve_params(const std::vector<ParamSpec>& specs, const json& given,
+                      const std::string& where);
+
+/// Parses "k=v" command-line assignments into a JSON object (numbers, true/false, else strings).
+json parse_assignments(const std::vector<std::string>& assignments);
+
+}  // namespace pcb

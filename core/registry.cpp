@@ -1,0 +1,64 @@
+#include "core/registry.hpp"
+
+#include "core/error.hpp"
+
+namespace pcb {
+
+const char* to_string(StageKind k) {
+    switch (k) {
+        case StageKind::filter: return "filter";
+        case StageKind::upsampler: return "upsampler";
+        case StageKind::detector: return "detector";
+        case StageKind::descriptor: return "descriptor";
+        case StageKind::aligner: return "aligner";
+    }
+    return "?";
+}
+
+const char* to_string(Direction d) {
+    switch (d) {
+        case Direction::lower: return "lower";
+        case Direction::higher: return "higher";
+        case Direction::none: return "none";
+    }
+    return "?";
+}
+
+Registry& Registry::get() {
+    static Registry registry;
+    return registry;
+}
+
+namespace {
+template <class Map, class Info>
+bool add_unique(Map& map, Info info, const char* what) {
+    const std::string name = info.name;
+    if (!map.emplace(name, std::move(info)).second)
+        throw Error(std::string("duplicate ") + what + " registration: " + name);
+    return true;
+}
+template <class Map>
+auto find_in(const Map& map, const std::string& name) -> const typename Map::mapped_type* {
+    auto it = map.find(name);
+    return it == map.end() ? nullptr : &it->second;
+}
+}  // namespace
+
+bool Registry::add(MethodInfo info) { return add_unique(methods_, std::move(info), "method"); }
+bool Registry::add(MetricInfo info) { return add_unique(metrics_, std::move(info), "metric"); }
+bool Registry::add(DatasetInfo info) { return add_unique(datasets_, std::move(info), "dataset"); }
+const MethodInfo* Registry::method(const std::string& name) const { return find_in(methods_, name); }
+const MetricInfo* Registry::metric(const std::string& name) const { return find_in(metrics_, name); }
+const DatasetInfo* Registry::dataset(const std::string& name) const {
+    return find_in(datasets_, name);
+}
+
+const MetricOutput* Registry::output_for(const std::string& value_name) const {
+    const std::string base = value_name.substr(0, value_name.find('@'));
+    for (const auto& [name, info] : metrics_)
+        for (const auto& out : info.outputs)
+            if (out.name == value_name || out.name == base) return &out;
+    return nullptr;
+}
+
+}  // namespace pcb

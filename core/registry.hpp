@@ -1,0 +1,128 @@
+// Registry of methods, metrics and dataset generators, filled by static registrars in each
+// adapter's .cpp (the pattern of small_gicp's engines). Look-ups by name; listings sorted.
+#pragma once
+
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/params.hpp"
+#include "core/stage.hpp"
+
+namespace pcb {
+
+enum class StageKind { filter, upsampler, detector, descriptor, aligner };
+const char* to_string(StageKind k);
+
+struct MethodInfo {
+    std::string name;
+    StageKind kind = StageKind::filter;
+    int version = 1;  // bump when the output for the same params changes; part of the run id
+    std::string doc;
+    std::vector<ParamSpec> params;
+    std::function<std::unique_ptr<CloudStage>(const Params&)> make_cloud_stage;
+};
+
+enum class Direction { lower, higher, none };
+const char* to_string(Direction d);
+
+/// One value a metric reports. Names may carry a parameter suffix after '@' ("fscore@0.01").
+struct MetricOutput {
+    std::string name;
+    Direction direction = Direction::lower;
+    std::string unit;
+    std::string doc;
+    bool timing = false;  // wall-clock derived: varies between runs, excluded from determinism
+};
+
+/// What a metric sees of a finished run.
+struct MetricInput {
+    const Cloud* pred = nullptr;   // output of the last stage
+    const Cloud* input = nullptr;  // the dataset item's input cloud
+    const Cloud* gt = nullptr;     // ground-truth points (may be empty)
+    const Mesh* mesh = nullptr;    // ground-truth mesh, null when the dataset has none
+    std::map<std::string, double> stage_time_s;  // stage name -> wall time of its own call
+    uint64_t seed = 0;
+    int threads = 1;
+};
+
+struct MetricInfo {
+    std::string name;
+    int version = 1;
+    std::string doc;
+    std::vector<ParamSpec> params;
+    std::vector<MetricOutput> outputs;
+    std::function<std::map<std::string, double>(const MetricInput&, const Params&)> compute;
+};
+
+/// One dataset item: what a run starts from, with its ground truth.
+struct DatasetItem {
+    std::string id;  // unique within the generator's item list
+    Cloud input;
+    Cloud gt;
+    std::shared_ptr<const Mesh> mesh;
+};
+
+struct DatasetInfo {
+    std::string name;
+    int version = 1;
+    std::string doc;
+    std::vector<ParamSpec> params;
+    /// Item ids the generator produces for these params (e.g. one per shape or per view pair).
+    std::function<std::vector<std::string>(const Params&)> items;
+    /// Builds one item; must be a pure function of (params, item id, seed).
+    std::function<DatasetItem(const Params&, const std::string& item, uint64_t seed)> make;
+};
+
+class Registry {
+public:
+    static Registry& get();
+    bool add(MethodInfo info);
+    bool add(MetricInfo info);
+    bool add(DatasetInfo info);
+    const MethodInfo* method(const std::string& name) const;
+    const MetricInfo* metric(const std::string& name) const;
+    const DatasetInfo* dataset(const std::string& name) const;
+    /// The registered output that reports value `value_name` ("fscore@0.01" -> fscore's output).
+    const MetricOutput* output_for(const std::string& value_name) const;
+    const std::map<std::string, MethodInfo>& methods() const { return methods_; }
+    const std::map<std::string, MetricInfo>& metrics() const { return metrics_; }
+    const std::map<std::string, DatasetInfo>& datasets() const { return datasets_; }
+
+private:
+    std::map<std::string, MethodInfo> methods_;
+    std::map<std::string, MetricInfo> metrics_;
+    std::map<std::string, DatasetInfo> datasets_;
+};
+
+/// Sorted, comma-separated names of a registry map (for "unknown X; known: ..." errors).
+template <class Map>
+std::string known_names(const Map& m) {
+    std::string s;
+    for (const auto& kv : m) s += (s.empty() ? "" : ", ") + kv.first;
+    return s;
+}
+
+/// Registers a cloud -> cloud method whose TYPE has `explicit TYPE(const Params&)`.
+template <class T>
+bool register_cloud_stage(std::string name, StageKind kind, int version, std::string doc,
+                          std::vector<ParamSpec> params) {
+    MethodInfo info{std::move(name), kind, version, std::move(doc), std::move(params),
+                    [](const Params& p) { return std::make_unique<T>(p); }};
+    return Registry::get().add(std::move(info));
+}
+
+}  // namespace pcb
+
+#define PCB_CONCAT_INNER(a, b) a##b
+#define PCB_CONCAT(a, b) PCB_CONCAT_INNER(a, b)
+
+/// PCB_REGISTER_FILTER("voxel_grid_pcl", VoxelGridPcl, 1, "doc", param(...), param(...));
+#define PCB_REGISTER_FILTER(NAME, TYPE, VERSION, DOC, ...)                                \
+    static const bool PCB_CONCAT(pcb_registered_, __LINE__) = ::pcb::register_cloud_stage<TYPE>( \
+        NAME, ::pcb::StageKind::filter, VERSION, DOC, {__VA_ARGS__})
+#define PCB_REGISTER_UPSAMPLER(NAME, TYPE, VERSION, DOC, ...)                             \
+    static const bool PCB_CONCAT(pcb_registered_, __LINE__) = ::pcb::register_cloud_stage<TYPE>( \
+        NAME, ::pcb::StageKind::upsampler, VERSION, DOC, {__VA_ARGS__})

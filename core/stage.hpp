@@ -1,0 +1,25 @@
+// Stage interfaces (DESIGN.md "Stage interfaces"). Randomness comes only from Context::seed.
+#pragma once
+
+#include <cstdint>
+#include <random>
+
+#include "core/types.hpp"
+
+namespace pcb {
+
+struct Context {
+    uint64_t seed = 0;  // derived from the manifest seed and the run id
+    int threads = 1;    // threads a stage may use; results must not depend on it
+    std::mt19937_64 rng() const { return std::mt19937_64(seed); }
+};
+
+/// Cloud -> cloud stages: filters (GNG, voxel grid, SOR, samplers, ...) and upsamplers.
+struct CloudStage {
+    virtual ~CloudStage() = default;
+    virtual Cloud apply(const Cloud& input, Context& ctx) const = 0;
+};
+using Filter = CloudStage;
+using Upsampler = CloudStage;
+
+}  // namespace pcb

@@ -1,0 +1,21 @@
+// Surface samplers over triangle meshes.
+#pragma once
+
+#include <random>
+
+#include "core/types.hpp"
+
+namespace pcb {
+
+/// n points uniform on the surface: a triangle drawn with probability proportional to its area,
+/// then a uniform barycentric point (u, v ~ U(0,1), reflected when u + v > 1). Normals are the
+/// triangles' unit normals (right-hand rule) when `with_normals`.
+Cloud sample_surface_uniform(const Mesh& mesh, size_t n, std::mt19937_64& rng, bool with_normals);
+
+/// Adds isotropic Gaussian noise of standard deviation sigma to every position.
+void add_gaussian_noise(Cloud& cloud, double sigma, std::mt19937_64& rng);
+
+/// Centroid of the vertices and the largest distance from it (for unit-sphere normalisation).
+void bounding_sphere(const std::vector<Vec3f>& points, Vec3d& centre, double& radius);
+
+}  // namespace pcb

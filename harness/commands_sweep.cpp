@@ -1,0 +1,113 @@
+// plan, run, report, compare.
+#include <filesystem>
+#include <iostream>
+
+#include "core/error.hpp"
+#include "core/fs.hpp"
+#include "harness/collect.hpp"
+#include "harness/commands.hpp"
+#include "harness/compare.hpp"
+#include "harness/runner.hpp"
+#include "harness/store.hpp"
+#include "harness/tables.hpp"
+
+namespace pcb::cli {
+
+namespace fs = std::filesystem;
+
+int plan(const std::string& manifest, bool as_json) {
+    const Plan p = load_plan(manifest);
+    if (!as_json)
+        std::cout << "# " << p.name << ": " << p.runs.size() << " runs (seed " << p.seed << ")\n";
+    for (const auto& r : p.runs) {
+        if (as_json) {
+            std::cout << ojson{{"index", r.index}, {"run_id", r.run_id}, {"seed", r.seed}, {"axes", r.axes}}.dump()
+                      << "\n";
+            continue;
+        }
+        std::cout << r.run_id << "  " << r.dataset.label << " [" << r.dataset.item << "]";
+        for (const auto& s : r.stages) std::cout << " | " << s.stage << ": " << s.label;
+        std::cout << "\n";
+    }
+    return 0;
+}
+
+namespace {
+
+void parse_shard(const std::string& text, RunOptions& opt) {
+    if (text.empty()) return;
+    const auto slash = text.find('/');
+    try {
+        if (slash == std::string::npos) throw std::invalid_argument(text);
+        opt.shard_index = std::stoi(text.substr(0, slash));
+        opt.shard_count = std::stoi(text.substr(slash + 1));
+    } catch (const std::exception&) {
+        throw Error("--shard " + text + ": expected I/N, e.g. 0/4");
+    }
+}
+
+void collect(const std::string& dir, const Plan& p) {
+    write_runs_csv((fs::path(dir) / "runs.csv").string(), p, plan_records(p, load_records(dir)));
+}
+
+}  // namespace
+
+int run(const RunArgs& a) {
+    const Plan p = load_plan(a.manifest);
+    RunOptions opt;
+    opt.out_dir = a.out.empty() ? "results/" + p.name : a.out;
+    opt.jobs = a.jobs;
+    opt.threads = a.threads;
+    opt.resume = !a.no_resume;
+    opt.progress = !a.quiet;
+    parse_shard(a.shard, opt);
+    const RunSummary s = run_plan(p, opt);
+    collect(opt.out_dir, p);
+    std::cerr << "pcbench: " << s.planned << " runs planned, " << s.in_shard << " in this shard, " << s.skipped
+              << " already ok, " << s.ok << " ok, " << s.failed << " failed; records in " << runs_dir(opt.out_dir)
+              << ", summary in " << (fs::path(opt.out_dir) / "runs.csv").string() << "\n";
+    return s.failed > 0 ? 1 : 0;
+}
+
+int report(const std::string& dir, const std::string& formats) {
+    const Plan p = load_stored_plan(dir);
+    const auto records = plan_records(p, load_records(dir));
+    write_runs_csv((fs::path(dir) / "runs.csv").string(), p, records);
+    std::vector<std::string> list;
+    for (size_t start = 0; start <= formats.size();) {
+        const size_t comma = std::min(formats.find(',', start), formats.size());
+        if (comma > start) list.push_back(formats.substr(start, comma - start));
+        start = comma + 1;
+    }
+    size_t missing = 0;
+    for (const auto& r : records) missing += r["status"] != "ok";
+    const auto tables = build_tables(p, records);
+    std::cout << write_tables(dir, tables, list);
+    if (p.tables.empty()) std::cout << "(the manifest declares no tables; runs.csv has every run)\n";
+    std::cerr << "pcbench: " << records.size() - missing << "/" << records.size() << " runs ok; wrote "
+              << (fs::path(dir) / "runs.csv").string() << " and " << tables.size() << " table(s) under "
+              << (fs::path(dir) / "tables").string() << "\n";
+    return 0;
+}
+
+int compare(const std::string& dir, const std::string& baseline, const std::string& write_baseline) {
+    const Plan p = load_stored_plan(dir);
+    const auto records = plan_records(p, load_records(dir));
+    if (!write_baseline.empty()) {
+        const ojson b = make_baseline(p, records);
+        atomic_write_string(write_baseline, b.dump(2) + "\n");
+        std::cout << "wrote baseline " << write_baseline << " with " << b["runs"].size() << " runs\n";
+        return 0;
+    }
+    ojson b;
+    try {
+        b = ojson::parse(read_file(baseline));
+    } catch (const ojson::parse_error& e) {
+        throw Error(baseline + ": invalid JSON (" + e.what() + ")");
+    }
+    const CompareResult res = compare_to_baseline(records, b, baseline);
+    std::cout << res.markdown;
+    return res.regressions > 0 ? 1 : 0;
+}
+
+}  // namespace pcb::cli

@@ -1,0 +1,37 @@
+// Runner: a thread pool over the runs of a plan. Each run is isolated (an exception becomes a
+// `failed` record and the sweep goes on), each record is written atomically, and runs stored as
+// ok are skipped on resume. Seeds come from the plan, never from the order of execution.
+#pragma once
+
+#include <string>
+
+#include "harness/manifest.hpp"
+
+namespace pcb {
+
+struct RunOptions {
+    std::string out_dir;      // results folder (DIR/runs/<run_id>.json)
+    int jobs = 1;             // runs in parallel
+    int threads = 1;          // Context::threads of each run's stages and metrics
+    int shard_index = 0;      // this process runs the runs whose id falls in shard I of N
+    int shard_count = 1;
+    bool resume = true;       // skip run ids already stored with status ok
+    bool progress = true;     // progress on stderr (a live line on a terminal, plain lines else)
+};
+
+struct RunSummary {
+    size_t planned = 0;   // runs in the plan
+    size_t in_shard = 0;  // runs of this shard
+    size_t skipped = 0;   // already stored as ok
+    size_t ok = 0, failed = 0;
+};
+
+/// Shard of a run id: its first 8 hex digits modulo N (stable across machines).
+int shard_of(const std::string& run_id, int shard_count);
+
+/// Runs one run and returns its record (never throws for a failing method or metric).
+ojson execute_run(const Plan& plan, const Run& run, int threads);
+
+RunSummary run_plan(const Plan& plan, const RunOptions& options);
+
+}  // namespace pcb

@@ -1,0 +1,61 @@
+#include "harness/store.hpp"
+
+#include <filesystem>
+#include <iostream>
+
+#include "core/error.hpp"
+#include "core/fs.hpp"
+
+namespace pcb {
+
+namespace fs = std::filesystem;
+
+std::string runs_dir(const std::string& out_dir) { return (fs::path(out_dir) / "runs").string(); }
+
+std::string record_path(const std::string& out_dir, const std::string& run_id) {
+    return (fs::path(runs_dir(out_dir)) / (run_id + ".json")).string();
+}
+
+void write_record(const std::string& out_dir, const ojson& record) {
+    atomic_write_string(record_path(out_dir, record.at("run_id").get<std::string>()), record.dump(2) + "\n");
+}
+
+std::map<std::string, ojson> load_records(const std::string& out_dir, bool clean_temp) {
+    std::map<std::string, ojson> out;
+    const fs::path dir = runs_dir(out_dir);
+    std::error_code ec;
+    if (!fs::is_directory(dir, ec)) return out;
+    for (const auto& entry : fs::directory_iterator(dir)) {
+        const std::string name = entry.path().filename().string();
+        if (is_atomic_temp_name(name)) {
+            if (clean_temp) fs::remove(entry.path(), ec);
+            continue;
+        }
+        if (entry.path().extension() != ".json") continue;
+        try {
+            ojson r = ojson::parse(read_file(entry.path().string()));
+            const std::string id = r.at("run_id").get<std::string>();
+            if (id + ".json" != name) throw Error("run_id does not match the file name");
+            out.emplace(id, std::move(r));
+        } catch (const std::exception& e) {
+            std::cerr << "pcbench: ignoring unreadable record " << entry.path().string() << ": " << e.what()
+                      << "\n";
+        }
+    }
+    return out;
+}
+
+void save_manifest(const std::string& out_dir, const Plan& plan) {
+    ojson saved = plan.manifest;
+    const std::string path = (fs::path(out_dir) / "manifest.json").string();
+    atomic_write_string(path, saved.dump(2) + "\n");
+}
+
+Plan load_stored_plan(const std::string& out_dir) {
+    const std::string path = (fs::path(out_dir) / "manifest.json").string();
+    if (!fs::exists(path))
+        throw Error(out_dir + ": no manifest.json here; is this a folder written by `pcbench run`?");
+    return load_plan(path);
+}
+
+}  // namespace pcb

@@ -1,0 +1,32 @@
+// Result store: DIR/manifest.json (the manifest the runs came from), DIR/runs/<run_id>.json (one
+// record per run, written atomically), DIR/runs.csv (collect). The store is also the queue of a
+// sharded sweep: every shard writes into the same layout.
+#pragma once
+
+#include <map>
+#include <string>
+
+#include "harness/manifest.hpp"
+
+namespace pcb {
+
+inline constexpr const char* kRecordSchema = "pcbench-run/1";
+
+std::string runs_dir(const std::string& out_dir);
+std::string record_path(const std::string& out_dir, const std::string& run_id);
+
+/// Writes the record atomically under runs/<run_id>.json.
+void write_record(const std::string& out_dir, const ojson& record);
+
+/// Every readable record under DIR/runs, by run id. Temporary files of killed writers are
+/// ignored (and removed when `clean_temp`); an unreadable record is reported on stderr and left
+/// out, so the run counts as missing and is run again.
+std::map<std::string, ojson> load_records(const std::string& out_dir, bool clean_temp = false);
+
+/// Saves the manifest beside the runs (DIR/manifest.json), so report/compare need only DIR.
+void save_manifest(const std::string& out_dir, const Plan& plan);
+
+/// Plans DIR/manifest.json again (the runs that belong to the results).
+Plan load_stored_plan(const std::string& out_dir);
+
+}  // namespace pcb

@@ -1,0 +1,18 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+file(GLOB PCB_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_executable(pcb_tests ${PCB_TEST_SOURCES})
+target_compile_options(pcb_tests PRIVATE ${PCB_WARNINGS})
+target_link_libraries(pcb_tests PRIVATE pcb_objects GTest::gtest GTest::gtest_main)
+target_compile_definitions(pcb_tests PRIVATE
+  PCB_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  PCB_CLI="$<TARGET_FILE:pcbench>")
+add_dependencies(pcb_tests pcbench)
+gtest_discover_tests(pcb_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+
+find_program(SYSTEM_PYTHON3 /usr/bin/python3)
+if(SYSTEM_PYTHON3)
+  add_test(NAME plot_py COMMAND ${SYSTEM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_plot.py
+           $<TARGET_FILE:pcbench> ${CMAKE_SOURCE_DIR})
+endif()
