@@ -42,7 +42,8 @@ void atomic_write(const std::string& path, const std::function<void(std::ostream
 }
 
 void atomic_write_string(const std::string& path, const std::string& content) {
-    atomic_write(path, [&](std::ostream& out) { out << content; }, true);
+    atomic_write(
+        path, [&](std::ostream& out) { out << content; }, true);
 }
 
 std::string read_file(const std::string& path) {
@@ -53,11 +54,14 @@ std::string read_file(const std::string& path) {
     return ss.str();
 }
 
-bool is_atomic_temp_name(const std::string& name) { return name.find(".tmp-") != std::string::npos; }
+bool is_atomic_temp_name(const std::string& name) {
+    return name.find(".tmp-") != std::string::npos;
+}
 
 std::string lower_extension(const std::string& path) {
     std::string ext = fs::path(path).extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+    std::transform(ext.begin(), ext.end(), ext.begin(),
+                   [](unsigned char c) { return std::tolower(c); });
     return ext;
 }
 

@@ -9,10 +9,14 @@ namespace pcb {
 
 const char* to_string(ParamType t) {
     switch (t) {
-        case ParamType::boolean: return "bool";
-        case ParamType::integer: return "int";
-        case ParamType::real: return "real";
-        case ParamType::string: return "string";
+        case ParamType::boolean:
+            return "bool";
+        case ParamType::integer:
+            return "int";
+        case ParamType::real:
+            return "real";
+        case ParamType::string:
+            return "string";
     }
     return "?";
 }
@@ -69,8 +73,9 @@ Constraint one_of(std::vector<std::string> choices) {
 }
 
 std::string ParamSpec::check(json& value) const {
-    const std::string expected = std::string("expected ") + to_string(type) +
-                                 (constraint.describe() == "any" ? "" : " " + constraint.describe());
+    const std::string expected =
+        std::string("expected ") + to_string(type) +
+        (constraint.describe() == "any" ? "" : " " + constraint.describe());
     switch (type) {
         case ParamType::boolean:
             return value.is_boolean() ? "" : expected + ", got " + value.dump();
@@ -84,7 +89,8 @@ std::string ParamSpec::check(json& value) const {
         case ParamType::integer:
             if (value.is_number_float()) {
                 const double v = value.get<double>();
-                if (!std::isfinite(v) || std::floor(v) != v) return expected + ", got " + value.dump();
+                if (!std::isfinite(v) || std::floor(v) != v)
+                    return expected + ", got " + value.dump();
                 value = static_cast<int64_t>(v);
             } else if (!value.is_number_integer()) {
                 return expected + ", got " + value.dump();
@@ -108,7 +114,8 @@ ParamSpec param(std::string name, double def, Constraint c, std::string doc, std
     return {std::move(name), ParamType::real, def, std::move(c), std::move(doc), std::move(unit)};
 }
 ParamSpec param(std::string name, int def, Constraint c, std::string doc, std::string unit) {
-    return {std::move(name), ParamType::integer, def, std::move(c), std::move(doc), std::move(unit)};
+    return {std::move(name), ParamType::integer, def,
+            std::move(c),    std::move(doc),     std::move(unit)};
 }
 ParamSpec param(std::string name, bool def, std::string doc) {
     return {std::move(name), ParamType::boolean, def, any(), std::move(doc), ""};

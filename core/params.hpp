@@ -24,9 +24,9 @@ struct Constraint {
 };
 
 Constraint any();
-Constraint positive();                 // > 0
-Constraint at_least(double lo);        // >= lo
-Constraint in_range(double lo, double hi);  // [lo, hi]
+Constraint positive();                            // > 0
+Constraint at_least(double lo);                   // >= lo
+Constraint in_range(double lo, double hi);        // [lo, hi]
 Constraint in_open_closed(double lo, double hi);  // (lo, hi]
 Constraint one_of(std::vector<std::string> choices);
 

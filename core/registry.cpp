@@ -6,20 +6,28 @@ namespace pcb {
 
 const char* to_string(StageKind k) {
     switch (k) {
-        case StageKind::filter: return "filter";
-        case StageKind::upsampler: return "upsampler";
-        case StageKind::detector: return "detector";
-        case StageKind::descriptor: return "descriptor";
-        case StageKind::aligner: return "aligner";
+        case StageKind::filter:
+            return "filter";
+        case StageKind::upsampler:
+            return "upsampler";
+        case StageKind::detector:
+            return "detector";
+        case StageKind::descriptor:
+            return "descriptor";
+        case StageKind::aligner:
+            return "aligner";
     }
     return "?";
 }
 
 const char* to_string(Direction d) {
     switch (d) {
-        case Direction::lower: return "lower";
-        case Direction::higher: return "higher";
-        case Direction::none: return "none";
+        case Direction::lower:
+            return "lower";
+        case Direction::higher:
+            return "higher";
+        case Direction::none:
+            return "none";
     }
     return "?";
 }
@@ -47,17 +55,27 @@ auto find_in(const Map& map, const std::string& name) -> const typename Map::map
 bool Registry::add(MethodInfo info) { return add_unique(methods_, std::move(info), "method"); }
 bool Registry::add(MetricInfo info) { return add_unique(metrics_, std::move(info), "metric"); }
 bool Registry::add(DatasetInfo info) { return add_unique(datasets_, std::move(info), "dataset"); }
-const MethodInfo* Registry::method(const std::string& name) const { return find_in(methods_, name); }
-const MetricInfo* Registry::metric(const std::string& name) const { return find_in(metrics_, name); }
+const MethodInfo* Registry::method(const std::string& name) const {
+    return find_in(methods_, name);
+}
+const MetricInfo* Registry::metric(const std::string& name) const {
+    return find_in(metrics_, name);
+}
 const DatasetInfo* Registry::dataset(const std::string& name) const {
     return find_in(datasets_, name);
 }
 
 const MetricOutput* Registry::output_for(const std::string& value_name) const {
-    const std::string base = value_name.substr(0, value_name.find('@'));
+    // "fscore@0.01" and "time_s.filter" are reported by the outputs "fscore" and "time_s".
+    auto reports = [&](const std::string& out) {
+        if (value_name == out) return true;
+        if (value_name.size() <= out.size() || value_name.compare(0, out.size(), out) != 0)
+            return false;
+        return value_name[out.size()] == '@' || value_name[out.size()] == '.';
+    };
     for (const auto& [name, info] : metrics_)
         for (const auto& out : info.outputs)
-            if (out.name == value_name || out.name == base) return &out;
+            if (reports(out.name)) return &out;
     return nullptr;
 }
 

@@ -85,7 +85,8 @@ public:
     const MethodInfo* method(const std::string& name) const;
     const MetricInfo* metric(const std::string& name) const;
     const DatasetInfo* dataset(const std::string& name) const;
-    /// The registered output that reports value `value_name` ("fscore@0.01" -> fscore's output).
+    /// The registered output that reports value `value_name`: the output of that name, or of the
+    /// part before '@' or '.' ("fscore@0.01" -> "fscore", "time_s.filter" -> "time_s").
     const MetricOutput* output_for(const std::string& value_name) const;
     const std::map<std::string, MethodInfo>& methods() const { return methods_; }
     const std::map<std::string, MetricInfo>& metrics() const { return metrics_; }
@@ -109,8 +110,9 @@ std::string known_names(const Map& m) {
 template <class T>
 bool register_cloud_stage(std::string name, StageKind kind, int version, std::string doc,
                           std::vector<ParamSpec> params) {
-    MethodInfo info{std::move(name), kind, version, std::move(doc), std::move(params),
-                    [](const Params& p) { return std::make_unique<T>(p); }};
+    MethodInfo info{std::move(name),   kind,
+                    version,           std::move(doc),
+                    std::move(params), [](const Params& p) { return std::make_unique<T>(p); }};
     return Registry::get().add(std::move(info));
 }
 
@@ -120,9 +122,9 @@ bool register_cloud_stage(std::string name, StageKind kind, int version, std::st
 #define PCB_CONCAT(a, b) PCB_CONCAT_INNER(a, b)
 
 /// PCB_REGISTER_FILTER("voxel_grid_pcl", VoxelGridPcl, 1, "doc", param(...), param(...));
-#define PCB_REGISTER_FILTER(NAME, TYPE, VERSION, DOC, ...)                                \
+#define PCB_REGISTER_FILTER(NAME, TYPE, VERSION, DOC, ...)                                       \
     static const bool PCB_CONCAT(pcb_registered_, __LINE__) = ::pcb::register_cloud_stage<TYPE>( \
         NAME, ::pcb::StageKind::filter, VERSION, DOC, {__VA_ARGS__})
-#define PCB_REGISTER_UPSAMPLER(NAME, TYPE, VERSION, DOC, ...)                             \
+#define PCB_REGISTER_UPSAMPLER(NAME, TYPE, VERSION, DOC, ...)                                    \
     static const bool PCB_CONCAT(pcb_registered_, __LINE__) = ::pcb::register_cloud_stage<TYPE>( \
         NAME, ::pcb::StageKind::upsampler, VERSION, DOC, {__VA_ARGS__})

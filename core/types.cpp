@@ -23,8 +23,8 @@ Cloud Cloud::empty_like(size_t reserve) const {
 void Cloud::check(const std::string& where) const {
     auto field = [&](size_t n, const char* name) {
         if (n != 0 && n != points.size())
-            throw Error(where + ": field '" + name + "' has " + std::to_string(n) + " entries for " +
-                        std::to_string(points.size()) + " points");
+            throw Error(where + ": field '" + name + "' has " + std::to_string(n) +
+                        " entries for " + std::to_string(points.size()) + " points");
     };
     field(normals.size(), "normals");
     field(colors.size(), "colors");
@@ -48,7 +48,8 @@ void Mesh::check(const std::string& where) const {
         for (int32_t v : triangles[i])
             if (v < 0 || v >= n)
                 throw Error(where + ": triangle " + std::to_string(i) + " uses vertex " +
-                            std::to_string(v) + " but there are " + std::to_string(n) + " vertices");
+                            std::to_string(v) + " but there are " + std::to_string(n) +
+                            " vertices");
 }
 
 }  // namespace pcb

@@ -15,11 +15,33 @@ namespace pcb {
 namespace fs = std::filesystem;
 
 const std::vector<std::string>& catalogue_names() {
-    static const std::vector<std::string> names = {
-        "ChineseDragon-10kv", "armadillo", "bear", "blade",   "bull",   "bunny00", "camel",
-        "cow",                "dino",      "elephant", "elk", "fandisk", "femur", "hand",
-        "head",               "helmet",    "homer", "knot1",  "lion",   "man",     "mushroom",
-        "pig",                "rotor",     "rotor_small", "sphere", "triceratops", "turbine"};
+    static const std::vector<std::string> names = {"ChineseDragon-10kv",
+                                                   "armadillo",
+                                                   "bear",
+                                                   "blade",
+                                                   "bull",
+                                                   "bunny00",
+                                                   "camel",
+                                                   "cow",
+                                                   "dino",
+                                                   "elephant",
+                                                   "elk",
+                                                   "fandisk",
+                                                   "femur",
+                                                   "hand",
+                                                   "head",
+                                                   "helmet",
+                                                   "homer",
+                                                   "knot1",
+                                                   "lion",
+                                                   "man",
+                                                   "mushroom",
+                                                   "pig",
+                                                   "rotor",
+                                                   "rotor_small",
+                                                   "sphere",
+                                                   "triceratops",
+                                                   "turbine"};
     return names;
 }
 
@@ -72,8 +94,8 @@ std::string catalogue_mesh_path(const std::string& name) {
     fs::create_directories(tmp);
     fs::create_directories(target.parent_path());
     const std::string member = "data/meshes/" + name + ".off";
-    const std::string cmd = "tar -xzf " + shell_quote(archive) + " -C " + shell_quote(tmp.string()) +
-                            " " + shell_quote(member) + " 2>/dev/null";
+    const std::string cmd = "tar -xzf " + shell_quote(archive) + " -C " +
+                            shell_quote(tmp.string()) + " " + shell_quote(member) + " 2>/dev/null";
     const int rc = std::system(cmd.c_str());
     std::error_code ec;
     if (rc != 0 || !fs::exists(tmp / member)) {

@@ -24,18 +24,20 @@ DatasetItem make_item(const Params& p, const std::string& item, uint64_t seed) {
     auto mesh = catalogue_mesh(p.str("mesh"));
     if (p.boolean("normalize")) mesh = std::make_shared<const Mesh>(normalised(*mesh));
     std::mt19937_64 input_rng(derive_seed(seed, "input"));
-    out.input = sample_surface_uniform(*mesh, static_cast<size_t>(p.integer("points")), input_rng,
-                                       true);
+    out.input =
+        sample_surface_uniform(*mesh, static_cast<size_t>(p.integer("points")), input_rng, true);
     std::mt19937_64 noise_rng(derive_seed(seed, "noise"));
     add_gaussian_noise(out.input, p.real("noise_sigma"), noise_rng);
     std::mt19937_64 gt_rng(derive_seed(seed, "gt"));
-    out.gt = sample_surface_uniform(*mesh, static_cast<size_t>(p.integer("gt_points")), gt_rng, true);
+    out.gt =
+        sample_surface_uniform(*mesh, static_cast<size_t>(p.integer("gt_points")), gt_rng, true);
     out.mesh = mesh;
     return out;
 }
 
 const bool registered = Registry::get().add(DatasetInfo{
-    "mesh_sample", 1,
+    "mesh_sample",
+    1,
     "points sampled uniformly from a mesh of the CGAL catalogue (package libcgal-demo), plus "
     "Gaussian noise; ground truth = a clean sample and the mesh",
     {param("mesh", "bunny00", one_of(catalogue_names()), "catalogue mesh name"),

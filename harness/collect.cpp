@@ -71,12 +71,18 @@ void write_runs_csv(const std::string& path, const Plan& plan, const std::vector
     for (const auto& k : count_keys) out << "," << csv_field("counts." + k);
     out << ",error\n";
     for (const auto& r : records) {
-        out << r["run_id"].get<std::string>() << "," << r["status"].get<std::string>() << "," << r["index"].dump();
-        for (const auto& a : plan.axis_names) out << "," << (r["axes"].contains(a) ? cell(r["axes"][a]) : "");
-        for (const auto& k : metric_keys) out << "," << (r["metrics"].contains(k) ? cell(r["metrics"][k]) : "");
-        for (const auto& k : timing_keys) out << "," << (r["timings_s"].contains(k) ? cell(r["timings_s"][k]) : "");
-        for (const auto& k : count_keys) out << "," << (r["counts"].contains(k) ? cell(r["counts"][k]) : "");
-        out << "," << (r["error"].is_string() ? csv_field(r["error"].get<std::string>()) : "") << "\n";
+        out << r["run_id"].get<std::string>() << "," << r["status"].get<std::string>() << ","
+            << r["index"].dump();
+        for (const auto& a : plan.axis_names)
+            out << "," << (r["axes"].contains(a) ? cell(r["axes"][a]) : "");
+        for (const auto& k : metric_keys)
+            out << "," << (r["metrics"].contains(k) ? cell(r["metrics"][k]) : "");
+        for (const auto& k : timing_keys)
+            out << "," << (r["timings_s"].contains(k) ? cell(r["timings_s"][k]) : "");
+        for (const auto& k : count_keys)
+            out << "," << (r["counts"].contains(k) ? cell(r["counts"][k]) : "");
+        out << "," << (r["error"].is_string() ? csv_field(r["error"].get<std::string>()) : "")
+            << "\n";
     }
     atomic_write_string(path, out.str());
 }

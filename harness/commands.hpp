@@ -19,7 +19,8 @@ int compare(const std::string& dir, const std::string& baseline, const std::stri
 int apply(const std::string& method, const std::string& input, const std::string& output,
           const std::vector<std::string>& params, uint64_t seed, int threads);
 int eval(const std::string& metric, const std::string& pred, const std::string& gt,
-         const std::string& mesh, const std::vector<std::string>& params, uint64_t seed, int threads);
+         const std::string& mesh, const std::vector<std::string>& params, uint64_t seed,
+         int threads);
 int export_dataset(const std::string& manifest, const std::string& dir);
 
 }  // namespace pcb::cli

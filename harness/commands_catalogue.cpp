@@ -1,7 +1,7 @@
 // list, apply, eval, dataset --export.
 #include <filesystem>
-#include <iostream>
 #include <fstream>
+#include <iostream>
 #include <set>
 
 #include "core/error.hpp"
@@ -16,7 +16,8 @@ namespace {
 
 void print_params(const std::vector<ParamSpec>& params) {
     for (const auto& p : params) {
-        std::cout << "    " << p.name << " (" << to_string(p.type) << ", default " << p.default_value.dump();
+        std::cout << "    " << p.name << " (" << to_string(p.type) << ", default "
+                  << p.default_value.dump();
         if (p.constraint.describe() != "any") std::cout << ", " << p.constraint.describe();
         if (!p.unit.empty()) std::cout << ", " << p.unit;
         std::cout << "): " << p.doc << "\n";
@@ -30,7 +31,8 @@ int list(const std::string& what) {
     if (what == "methods" || what == "all") {
         std::cout << "METHODS\n";
         for (const auto& [name, m] : reg.methods()) {
-            std::cout << "  " << name << " [" << to_string(m.kind) << ", v" << m.version << "]: " << m.doc << "\n";
+            std::cout << "  " << name << " [" << to_string(m.kind) << ", v" << m.version
+                      << "]: " << m.doc << "\n";
             print_params(m.params);
         }
     }
@@ -40,9 +42,12 @@ int list(const std::string& what) {
             std::cout << "  " << name << " [v" << m.version << "]: " << m.doc << "\n";
             print_params(m.params);
             for (const auto& o : m.outputs)
-                std::cout << "    -> " << o.name << " (" << (o.direction == Direction::none ? std::string("no direction") : std::string(to_string(o.direction)) + " is better") << ", "
-                          << (o.unit.empty() ? "unitless" : o.unit) << (o.timing ? ", timing" : "") << "): " << o.doc
-                          << "\n";
+                std::cout << "    -> " << o.name << " ("
+                          << (o.direction == Direction::none
+                                  ? std::string("no direction")
+                                  : std::string(to_string(o.direction)) + " is better")
+                          << ", " << (o.unit.empty() ? "unitless" : o.unit)
+                          << (o.timing ? ", timing" : "") << "): " << o.doc << "\n";
         }
     }
     if (what == "datasets" || what == "all") {
@@ -58,8 +63,11 @@ int list(const std::string& what) {
 int apply(const std::string& method, const std::string& input, const std::string& output,
           const std::vector<std::string>& params, uint64_t seed, int threads) {
     const MethodInfo* m = Registry::get().method(method);
-    if (!m) throw Error("unknown method '" + method + "'; known: " + known_names(Registry::get().methods()));
-    if (!m->make_cloud_stage) throw Error("method '" + method + "' does not map a cloud to a cloud");
+    if (!m)
+        throw Error("unknown method '" + method +
+                    "'; known: " + known_names(Registry::get().methods()));
+    if (!m->make_cloud_stage)
+        throw Error("method '" + method + "' does not map a cloud to a cloud");
     const Params p = resolve_params(m->params, parse_assignments(params), "--param");
     ReadReport rep;
     ReadOptions ro;
@@ -68,14 +76,18 @@ int apply(const std::string& method, const std::string& input, const std::string
     Context ctx{seed, threads};
     const Cloud out = m->make_cloud_stage(p)->apply(in, ctx);
     write_cloud(output, out);
-    std::cerr << method << ": " << in.size() << " -> " << out.size() << " points, written to " << output << "\n";
+    std::cerr << method << ": " << in.size() << " -> " << out.size() << " points, written to "
+              << output << "\n";
     return 0;
 }
 
 int eval(const std::string& metric, const std::string& pred, const std::string& gt,
-         const std::string& mesh, const std::vector<std::string>& params, uint64_t seed, int threads) {
+         const std::string& mesh, const std::vector<std::string>& params, uint64_t seed,
+         int threads) {
     const MetricInfo* m = Registry::get().metric(metric);
-    if (!m) throw Error("unknown metric '" + metric + "'; known: " + known_names(Registry::get().metrics()));
+    if (!m)
+        throw Error("unknown metric '" + metric +
+                    "'; known: " + known_names(Registry::get().metrics()));
     const Params p = resolve_params(m->params, parse_assignments(params), "--param");
     const Cloud pc = read_cloud(pred);
     Cloud gc;
@@ -103,16 +115,21 @@ int export_dataset(const std::string& manifest, const std::string& dir) {
     for (const auto& r : p.runs) {
         const std::string key = r.dataset.key + std::to_string(r.data_seed);
         if (!done.insert(key).second) continue;
-        const DatasetItem item = r.dataset.info->make(r.dataset.params, r.dataset.item, r.data_seed);
+        const DatasetItem item =
+            r.dataset.info->make(r.dataset.params, r.dataset.item, r.data_seed);
         const std::string sub = dir + "/" + std::to_string(done.size() - 1) + "_" + item.id;
         write_cloud(sub + "/input.ply", item.input);
         if (!item.gt.empty()) write_cloud(sub + "/gt.ply", item.gt);
         if (item.mesh) write_mesh(sub + "/mesh.ply", *item.mesh);
         std::filesystem::create_directories(sub);
         std::ofstream info(sub + "/item.json");
-        info << ojson{{"dataset", r.dataset.label}, {"key", ojson::parse(r.dataset.key)}, {"data_seed", r.data_seed}}.dump(2)
+        info << ojson{{"dataset", r.dataset.label},
+                      {"key", ojson::parse(r.dataset.key)},
+                      {"data_seed", r.data_seed}}
+                    .dump(2)
              << "\n";
-        std::cout << sub << ": " << item.input.size() << " input points, " << item.gt.size() << " gt points\n";
+        std::cout << sub << ": " << item.input.size() << " input points, " << item.gt.size()
+                  << " gt points\n";
     }
     return 0;
 }

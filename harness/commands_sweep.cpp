@@ -21,7 +21,11 @@ int plan(const std::string& manifest, bool as_json) {
         std::cout << "# " << p.name << ": " << p.runs.size() << " runs (seed " << p.seed << ")\n";
     for (const auto& r : p.runs) {
         if (as_json) {
-            std::cout << ojson{{"index", r.index}, {"run_id", r.run_id}, {"seed", r.seed}, {"axes", r.axes}}.dump()
+            std::cout << ojson{{"index", r.index},
+                               {"run_id", r.run_id},
+                               {"seed", r.seed},
+                               {"axes", r.axes}}
+                             .dump()
                       << "\n";
             continue;
         }
@@ -63,9 +67,10 @@ int run(const RunArgs& a) {
     parse_shard(a.shard, opt);
     const RunSummary s = run_plan(p, opt);
     collect(opt.out_dir, p);
-    std::cerr << "pcbench: " << s.planned << " runs planned, " << s.in_shard << " in this shard, " << s.skipped
-              << " already ok, " << s.ok << " ok, " << s.failed << " failed; records in " << runs_dir(opt.out_dir)
-              << ", summary in " << (fs::path(opt.out_dir) / "runs.csv").string() << "\n";
+    std::cerr << "pcbench: " << s.planned << " runs planned, " << s.in_shard << " in this shard, "
+              << s.skipped << " already ok, " << s.ok << " ok, " << s.failed
+              << " failed; records in " << runs_dir(opt.out_dir) << ", summary in "
+              << (fs::path(opt.out_dir) / "runs.csv").string() << "\n";
     return s.failed > 0 ? 1 : 0;
 }
 
@@ -83,20 +88,23 @@ int report(const std::string& dir, const std::string& formats) {
     for (const auto& r : records) missing += r["status"] != "ok";
     const auto tables = build_tables(p, records);
     std::cout << write_tables(dir, tables, list);
-    if (p.tables.empty()) std::cout << "(the manifest declares no tables; runs.csv has every run)\n";
-    std::cerr << "pcbench: " << records.size() - missing << "/" << records.size() << " runs ok; wrote "
-              << (fs::path(dir) / "runs.csv").string() << " and " << tables.size() << " table(s) under "
-              << (fs::path(dir) / "tables").string() << "\n";
+    if (p.tables.empty())
+        std::cout << "(the manifest declares no tables; runs.csv has every run)\n";
+    std::cerr << "pcbench: " << records.size() - missing << "/" << records.size()
+              << " runs ok; wrote " << (fs::path(dir) / "runs.csv").string() << " and "
+              << tables.size() << " table(s) under " << (fs::path(dir) / "tables").string() << "\n";
     return 0;
 }
 
-int compare(const std::string& dir, const std::string& baseline, const std::string& write_baseline) {
+int compare(const std::string& dir, const std::string& baseline,
+            const std::string& write_baseline) {
     const Plan p = load_stored_plan(dir);
     const auto records = plan_records(p, load_records(dir));
     if (!write_baseline.empty()) {
         const ojson b = make_baseline(p, records);
         atomic_write_string(write_baseline, b.dump(2) + "\n");
-        std::cout << "wrote baseline " << write_baseline << " with " << b["runs"].size() << " runs\n";
+        std::cout << "wrote baseline " << write_baseline << " with " << b["runs"].size()
+                  << " runs\n";
         return 0;
     }
     ojson b;

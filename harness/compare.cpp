@@ -23,7 +23,8 @@ bool ignored(const ojson& policy, const std::string& name) {
     for (const auto& pat : policy.value("ignore", ojson::array())) {
         const std::string p = pat.get<std::string>();
         if (p == name) return true;
-        if (!p.empty() && p.back() == '*' && name.compare(0, p.size() - 1, p, 0, p.size() - 1) == 0) return true;
+        if (!p.empty() && p.back() == '*' && name.compare(0, p.size() - 1, p, 0, p.size() - 1) == 0)
+            return true;
     }
     return false;
 }
@@ -56,22 +57,26 @@ ojson make_baseline(const Plan& plan, const std::vector<ojson>& records) {
                 ignore.push_back(out.name);
                 ignore.push_back(out.name + ".*");
             }
-    b["policy"] = {{"abs_tol", 1e-9}, {"rel_tol", 1e-6}, {"ignore", ignore}, {"metrics", ojson::object()}};
+    b["policy"] = {
+        {"abs_tol", 1e-9}, {"rel_tol", 1e-6}, {"ignore", ignore}, {"metrics", ojson::object()}};
     b["runs"] = ojson::object();
     for (const auto& r : records) {
         if (r["status"] != "ok") continue;
         ojson metrics = ojson::object();
         for (const auto& [k, v] : r["metrics"].items())
             if (!ignored(b["policy"], k)) metrics[k] = v;
-        b["runs"][r["run_id"].get<std::string>()] = {{"label", run_label(r["axes"])}, {"metrics", metrics}};
+        b["runs"][r["run_id"].get<std::string>()] = {{"label", run_label(r["axes"])},
+                                                     {"metrics", metrics}};
     }
     return b;
 }
 
 CompareResult compare_to_baseline(const std::vector<ojson>& records, const ojson& baseline,
                                   const std::string& baseline_file) {
-    if (!baseline.is_object() || baseline.value("schema", "") != kBaselineSchema || !baseline.contains("runs"))
-        throw Error(baseline_file + ": not a pcbench baseline (expected \"schema\": \"" + kBaselineSchema + "\")");
+    if (!baseline.is_object() || baseline.value("schema", "") != kBaselineSchema ||
+        !baseline.contains("runs"))
+        throw Error(baseline_file + ": not a pcbench baseline (expected \"schema\": \"" +
+                    kBaselineSchema + "\")");
     const ojson policy = baseline.value("policy", ojson::object());
     std::map<std::string, const ojson*> by_id;
     for (const auto& r : records) by_id[r["run_id"].get<std::string>()] = &r;
@@ -82,7 +87,9 @@ CompareResult compare_to_baseline(const std::vector<ojson>& records, const ojson
         auto it = by_id.find(id);
         if (it == by_id.end() || (*it->second)["status"] != "ok") {
             ++res.regressions, ++res.missing;
-            const std::string why = it == by_id.end() ? "run missing" : "run " + (*it->second)["status"].get<std::string>();
+            const std::string why = it == by_id.end()
+                                        ? "run missing"
+                                        : "run " + (*it->second)["status"].get<std::string>();
             rows << "| " << id << " | " << label << " | (all) | — | — | " << why << " |\n";
             continue;
         }
@@ -93,7 +100,8 @@ CompareResult compare_to_baseline(const std::vector<ojson>& records, const ojson
             const double b = bv.get<double>();
             if (!cur.contains(name) || !cur[name].is_number()) {
                 ++res.regressions, ++res.missing;
-                rows << "| " << id << " | " << label << " | " << name << " | " << format_number(b) << " | — | value missing |\n";
+                rows << "| " << id << " | " << label << " | " << name << " | " << format_number(b)
+                     << " | — | value missing |\n";
                 continue;
             }
             const double c = cur[name].get<double>();
@@ -101,16 +109,19 @@ CompareResult compare_to_baseline(const std::vector<ojson>& records, const ojson
             const double tol = std::max(t.abs_tol, t.rel_tol * std::fabs(b));
             const MetricOutput* out = Registry::get().output_for(name);
             const Direction dir = out ? out->direction : Direction::none;
-            const double worse = dir == Direction::higher ? b - c : dir == Direction::lower ? c - b : std::fabs(c - b);
+            const double worse = dir == Direction::higher  ? b - c
+                                 : dir == Direction::lower ? c - b
+                                                           : std::fabs(c - b);
             if (!std::isfinite(c) || worse > tol) {
                 ++res.regressions;
-                rows << "| " << id << " | " << label << " | " << name << " | " << format_number(b) << " | "
-                     << format_number(c) << " | worse by " << format_number(std::fabs(c - b)) << " (tolerance "
-                     << format_number(tol) << ", " << to_string(dir) << " is better) |\n";
+                rows << "| " << id << " | " << label << " | " << name << " | " << format_number(b)
+                     << " | " << format_number(c) << " | worse by "
+                     << format_number(std::fabs(c - b)) << " (tolerance " << format_number(tol)
+                     << ", " << to_string(dir) << " is better) |\n";
             } else if (-worse > tol && dir != Direction::none) {
                 ++res.improvements;
-                improved << "- " << id << " " << label << ": " << name << " " << format_number(b) << " → "
-                         << format_number(c) << "\n";
+                improved << "- " << id << " " << label << ": " << name << " " << format_number(b)
+                         << " → " << format_number(c) << "\n";
             }
         }
     }
@@ -118,12 +129,15 @@ CompareResult compare_to_baseline(const std::vector<ojson>& records, const ojson
         if (!baseline["runs"].contains(id)) ++res.new_runs;
     std::ostringstream md;
     md << "## pcbench compare against " << baseline_file << "\n\n"
-       << (res.regressions ? "**REGRESSION**" : "**OK**") << ": " << res.checked << " values checked, "
-       << res.regressions << " regressions (" << res.missing << " missing), " << res.improvements
-       << " improvements, " << res.new_runs << " runs not in the baseline\n";
+       << (res.regressions ? "**REGRESSION**" : "**OK**") << ": " << res.checked
+       << " values checked, " << res.regressions << " regressions (" << res.missing << " missing), "
+       << res.improvements << " improvements, " << res.new_runs << " runs not in the baseline\n";
     if (res.regressions)
-        md << "\n| run | label | value | baseline | current | why |\n|---|---|---|---:|---:|---|\n" << rows.str();
-    if (res.improvements) md << "\nImprovements past tolerance (update the baseline to keep them):\n" << improved.str();
+        md << "\n| run | label | value | baseline | current | why |\n|---|---|---|---:|---:|---|\n"
+           << rows.str();
+    if (res.improvements)
+        md << "\nImprovements past tolerance (update the baseline to keep them):\n"
+           << improved.str();
     res.markdown = md.str();
     return res;
 }

@@ -39,8 +39,9 @@ json check_value(const std::vector<ParamSpec>& specs, const std::string& name, c
     if (!spec) {
         std::string known;
         for (const auto& s : specs) known += (known.empty() ? "" : ", ") + s.name;
-        fail(file, pointer, "'" + owner + "' has no parameter '" + name +
-                                "'; known: " + (known.empty() ? "(none)" : known));
+        fail(file, pointer,
+             "'" + owner + "' has no parameter '" + name +
+                 "'; known: " + (known.empty() ? "(none)" : known));
     }
     json v = to_sorted(value);
     const std::string problem = spec->check(v);
@@ -50,8 +51,7 @@ json check_value(const std::vector<ParamSpec>& specs, const std::string& name, c
 
 std::vector<Expanded> expand_entry(const ojson& entry, const std::vector<ParamSpec>& specs,
                                    const std::string& file, const std::string& pointer) {
-    const std::string owner =
-        entry.value("method", entry.value("generator", std::string("?")));
+    const std::string owner = entry.value("method", entry.value("generator", std::string("?")));
     json fixed = json::object();
     if (entry.contains("params")) {
         const auto& params = entry["params"];
@@ -61,7 +61,8 @@ std::vector<Expanded> expand_entry(const ojson& entry, const std::vector<ParamSp
                                       pointer + "/params/" + pointer_token(name), owner);
     }
     std::vector<std::pair<std::string, std::vector<json>>> grid, zip;
-    if (entry.contains("grid")) grid = read_lists(entry["grid"], specs, file, pointer + "/grid", owner);
+    if (entry.contains("grid"))
+        grid = read_lists(entry["grid"], specs, file, pointer + "/grid", owner);
     if (entry.contains("zip")) zip = read_lists(entry["zip"], specs, file, pointer + "/zip", owner);
 
     std::vector<std::string> varying;

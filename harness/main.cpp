@@ -7,13 +7,15 @@
 #include "harness/commands.hpp"
 
 int main(int argc, char** argv) {
-    CLI::App app{"pcbench: regenerate point-cloud research tables from a JSON manifest.\n"
-                 "Exit status: 0 ok; 1 failed runs, regressions or errors; 2 invalid manifest."};
+    CLI::App app{
+        "pcbench: regenerate point-cloud research tables from a JSON manifest.\n"
+        "Exit status: 0 ok; 1 failed runs, regressions or errors; 2 invalid manifest."};
     app.require_subcommand(1);
     app.set_help_all_flag("--help-all", "help for every subcommand");
 
     std::string what = "all";
-    auto* list = app.add_subcommand("list", "catalogue of methods, metrics and datasets with parameter docs");
+    auto* list = app.add_subcommand(
+        "list", "catalogue of methods, metrics and datasets with parameter docs");
     list->add_option("what", what, "methods | metrics | datasets | all")
         ->check(CLI::IsMember({"methods", "metrics", "datasets", "all"}));
 
@@ -30,7 +32,8 @@ int main(int argc, char** argv) {
     run->add_option("--jobs,-j", run_args.jobs, "runs in parallel")->check(CLI::PositiveNumber);
     run->add_option("--threads", run_args.threads, "threads per run for stages and metrics")
         ->check(CLI::PositiveNumber);
-    run->add_option("--shard", run_args.shard, "I/N: run only shard I (0-based) of N, split by run id");
+    run->add_option("--shard", run_args.shard,
+                    "I/N: run only shard I (0-based) of N, split by run id");
     run->add_flag("--no-resume", run_args.no_resume, "run again even the runs stored as ok");
     run->add_flag("--quiet,-q", run_args.quiet, "no progress output");
 
@@ -40,10 +43,12 @@ int main(int argc, char** argv) {
     report->add_option("--format", formats, "comma-separated: md, csv, tex");
 
     std::string baseline, write_baseline;
-    auto* compare = app.add_subcommand("compare", "check metrics against a baseline (exit 1 on regression)");
+    auto* compare =
+        app.add_subcommand("compare", "check metrics against a baseline (exit 1 on regression)");
     compare->add_option("DIR", dir, "results folder of `pcbench run`")->required();
     auto* base_opt = compare->add_option("--baseline", baseline, "baseline JSON to check against");
-    auto* write_opt = compare->add_option("--write-baseline", write_baseline, "write a baseline from DIR");
+    auto* write_opt =
+        compare->add_option("--write-baseline", write_baseline, "write a baseline from DIR");
     base_opt->excludes(write_opt);
 
     std::string method, input, output, metric, pred, gt, mesh;
@@ -52,24 +57,31 @@ int main(int argc, char** argv) {
     int threads = 1;
     auto* apply = app.add_subcommand("apply", "run one method on a cloud file");
     apply->add_option("METHOD", method, "method name (see `pcbench list methods`)")->required();
-    apply->add_option("INPUT", input, "input cloud (.ply .pcd .xyz .txt .bin)")->required()->check(CLI::ExistingFile);
+    apply->add_option("INPUT", input, "input cloud (.ply .pcd .xyz .txt .bin)")
+        ->required()
+        ->check(CLI::ExistingFile);
     apply->add_option("OUTPUT", output, "output cloud (format from the extension)")->required();
     apply->add_option("--param,-p", params, "method parameter key=value (repeatable)");
     apply->add_option("--seed", seed, "seed of Context::seed");
     apply->add_option("--threads", threads, "threads for the method")->check(CLI::PositiveNumber);
 
-    auto* eval = app.add_subcommand("eval", "compute one metric on files and print its values as JSON");
+    auto* eval =
+        app.add_subcommand("eval", "compute one metric on files and print its values as JSON");
     eval->add_option("METRIC", metric, "metric name (see `pcbench list metrics`)")->required();
-    eval->add_option("--pred", pred, "predicted / method output cloud")->required()->check(CLI::ExistingFile);
+    eval->add_option("--pred", pred, "predicted / method output cloud")
+        ->required()
+        ->check(CLI::ExistingFile);
     eval->add_option("--gt", gt, "ground-truth cloud")->check(CLI::ExistingFile);
-    eval->add_option("--mesh", mesh, "ground-truth mesh (.off .obj .ply)")->check(CLI::ExistingFile);
+    eval->add_option("--mesh", mesh, "ground-truth mesh (.off .obj .ply)")
+        ->check(CLI::ExistingFile);
     eval->add_option("--param,-p", params, "metric parameter key=value (repeatable)");
     eval->add_option("--seed", seed, "seed for randomised metrics");
     eval->add_option("--threads", threads, "threads")->check(CLI::PositiveNumber);
 
     auto* dataset = app.add_subcommand("dataset", "export a manifest's dataset items as PLY files");
     dataset->add_option("MANIFEST", manifest, "experiment manifest (JSON)")->required();
-    dataset->add_option("--export", dir, "folder to write <item>/input.ply, gt.ply, mesh.ply")->required();
+    dataset->add_option("--export", dir, "folder to write <item>/input.ply, gt.ply, mesh.ply")
+        ->required();
 
     CLI11_PARSE(app, argc, argv);
     try {
@@ -79,7 +91,8 @@ int main(int argc, char** argv) {
         if (*report) return pcb::cli::report(dir, formats);
         if (*compare) {
             if (baseline.empty() && write_baseline.empty())
-                throw pcb::Error("compare: give --baseline FILE (check) or --write-baseline FILE (make one)");
+                throw pcb::Error(
+                    "compare: give --baseline FILE (check) or --write-baseline FILE (make one)");
             return pcb::cli::compare(dir, baseline, write_baseline);
         }
         if (*apply) return pcb::cli::apply(method, input, output, params, seed, threads);

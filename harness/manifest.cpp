@@ -27,7 +27,8 @@ std::string fill_braces(const std::string& templ, const ojson& values, const std
             continue;
         }
         const size_t close = templ.find('}', i);
-        if (close == std::string::npos) throw ManifestError(where + ": unclosed '{' in \"" + templ + "\"");
+        if (close == std::string::npos)
+            throw ManifestError(where + ": unclosed '{' in \"" + templ + "\"");
         const std::string key = templ.substr(i + 1, close - i - 1);
         if (!values.contains(key)) {
             std::string known;
@@ -50,12 +51,13 @@ struct Entry {  // one expanded entry of a stage or of the dataset list, before 
 
 std::string default_label(const std::string& name, const detail::Expanded& e) {
     std::string label = name;
-    for (const auto& k : e.varying) label += " " + k + "=" + format_value(ojson::parse(e.given[k].dump()));
+    for (const auto& k : e.varying)
+        label += " " + k + "=" + format_value(ojson::parse(e.given[k].dump()));
     return label;
 }
 
-std::vector<Entry> read_entries(const ojson& list, const std::string& key,
-                                const std::string& file, const std::string& pointer) {
+std::vector<Entry> read_entries(const ojson& list, const std::string& key, const std::string& file,
+                                const std::string& pointer) {
     if (!list.is_array() || list.empty())
         fail(file, pointer, "expected a non-empty list of {\"" + key + "\": ...} entries");
     std::vector<Entry> out;
@@ -70,14 +72,20 @@ std::vector<Entry> read_entries(const ojson& list, const std::string& key,
         auto& reg = Registry::get();
         if (key == "method") {
             const MethodInfo* m = reg.method(name);
-            if (!m) fail(file, p + "/method", "unknown method '" + name + "'; known: " + known_names(reg.methods()));
+            if (!m)
+                fail(file, p + "/method",
+                     "unknown method '" + name + "'; known: " + known_names(reg.methods()));
             specs = &m->params;
         } else {
             const DatasetInfo* d = reg.dataset(name);
-            if (!d) fail(file, p + "/generator", "unknown dataset generator '" + name + "'; known: " + known_names(reg.datasets()));
+            if (!d)
+                fail(file, p + "/generator",
+                     "unknown dataset generator '" + name +
+                         "'; known: " + known_names(reg.datasets()));
             specs = &d->params;
         }
-        if (e.contains("label") && !e["label"].is_string()) fail(file, p + "/label", "expected a string");
+        if (e.contains("label") && !e["label"].is_string())
+            fail(file, p + "/label", "expected a string");
         for (auto& x : detail::expand_entry(e, *specs, file, p)) out.push_back({e, p, name, x});
     }
     return out;
@@ -85,7 +93,7 @@ std::vector<Entry> read_entries(const ojson& list, const std::string& key,
 
 struct Sweep {
     std::vector<std::pair<std::string, std::vector<json>>> axes;  // "stage.param" -> values
-    std::vector<json> combos;  // {"stage.param": value}
+    std::vector<json> combos;                                     // {"stage.param": value}
 };
 
 Sweep read_sweep(const ojson& m, const std::map<std::string, std::vector<Entry>>& entries,
@@ -98,17 +106,20 @@ Sweep read_sweep(const ojson& m, const std::map<std::string, std::vector<Entry>>
     for (const auto& [key, values] : sw.items()) {
         const std::string p = "/sweep/" + pointer_token(key);
         const size_t dot = key.find('.');
-        if (dot == std::string::npos) fail(file, p, "expected \"stage.param\" (or \"dataset.param\")");
+        if (dot == std::string::npos)
+            fail(file, p, "expected \"stage.param\" (or \"dataset.param\")");
         const std::string stage = key.substr(0, dot), name = key.substr(dot + 1);
         auto it = entries.find(stage);
         if (it == entries.end()) fail(file, p, "no stage named '" + stage + "'");
-        if (!values.is_array() || values.empty()) fail(file, p, "expected a non-empty list of values");
+        if (!values.is_array() || values.empty())
+            fail(file, p, "expected a non-empty list of values");
         std::vector<json> checked;
         for (size_t j = 0; j < values.size(); ++j)
             for (const auto& e : it->second) {
                 const auto& specs = stage == "dataset" ? Registry::get().dataset(e.name)->params
                                                        : Registry::get().method(e.name)->params;
-                json v = detail::check_value(specs, name, values[j], file, p + "/" + std::to_string(j), e.name);
+                json v = detail::check_value(specs, name, values[j], file,
+                                             p + "/" + std::to_string(j), e.name);
                 if (e.expanded.given.contains(name))
                     fail(file, p, "'" + name + "' is also set by " + e.pointer);
                 if (checked.size() == j) checked.push_back(v);
@@ -132,45 +143,57 @@ Sweep read_sweep(const ojson& m, const std::map<std::string, std::vector<Entry>>
 json resolved_given(const Entry& e, const std::string& stage, const json& combo) {
     json given = e.expanded.given;
     for (const auto& [key, value] : combo.items())
-        if (key.compare(0, stage.size() + 1, stage + ".") == 0) given[key.substr(stage.size() + 1)] = value;
+        if (key.compare(0, stage.size() + 1, stage + ".") == 0)
+            given[key.substr(stage.size() + 1)] = value;
     return given;
 }
 
 ojson param_axes(const Params& p) { return ojson::parse(p.values().dump()); }
 
-StageConfig make_stage(const Entry& e, const std::string& stage, const json& combo, const std::string& file) {
+StageConfig make_stage(const Entry& e, const std::string& stage, const json& combo,
+                       const std::string& file) {
     StageConfig c;
     c.stage = stage, c.method = e.name, c.pointer = e.pointer;
     c.info = Registry::get().method(e.name);
-    c.params = resolve_params(c.info->params, resolved_given(e, stage, combo), file + ": " + e.pointer);
+    c.params =
+        resolve_params(c.info->params, resolved_given(e, stage, combo), file + ": " + e.pointer);
     ojson values = param_axes(c.params);
     values["method"] = c.method;
-    c.label = e.raw.contains("label") ? fill_braces(e.raw["label"].get<std::string>(), values, file + ": " + e.pointer + "/label")
-                                       : default_label(e.name, e.expanded);
+    c.label = e.raw.contains("label") ? fill_braces(e.raw["label"].get<std::string>(), values,
+                                                    file + ": " + e.pointer + "/label")
+                                      : default_label(e.name, e.expanded);
     return c;
 }
 
-std::vector<DatasetConfig> make_datasets(const Entry& e, const json& combo, const std::string& file) {
+std::vector<DatasetConfig> make_datasets(const Entry& e, const json& combo,
+                                         const std::string& file) {
     const DatasetInfo* info = Registry::get().dataset(e.name);
     DatasetConfig c;
     c.generator = e.name, c.pointer = e.pointer, c.info = info;
-    c.params = resolve_params(info->params, resolved_given(e, "dataset", combo), file + ": " + e.pointer);
+    c.params =
+        resolve_params(info->params, resolved_given(e, "dataset", combo), file + ": " + e.pointer);
     ojson values = param_axes(c.params);
     values["generator"] = c.generator;
-    c.label = e.raw.contains("label") ? fill_braces(e.raw["label"].get<std::string>(), values, file + ": " + e.pointer + "/label")
-                                       : default_label(e.name, e.expanded);
+    c.label = e.raw.contains("label") ? fill_braces(e.raw["label"].get<std::string>(), values,
+                                                    file + ": " + e.pointer + "/label")
+                                      : default_label(e.name, e.expanded);
     std::vector<DatasetConfig> out;
     for (const auto& item : info->items(c.params)) {
         DatasetConfig d = c;
         d.item = item;
-        d.key = json{{"generator", d.generator}, {"version", info->version}, {"params", d.params.values()}, {"item", item}}.dump();
+        d.key = json{
+            {"generator", d.generator},
+            {"version", info->version},
+            {"params", d.params.values()},
+            {"item",
+             item}}.dump();
         out.push_back(d);
     }
     return out;
 }
 
-void add_run(Plan& plan, const DatasetConfig& d, const std::vector<StageConfig>& stages, const std::string& file,
-             std::map<std::string, std::string>& seen) {
+void add_run(Plan& plan, const DatasetConfig& d, const std::vector<StageConfig>& stages,
+             const std::string& file, std::map<std::string, std::string>& seen) {
     Run r;
     r.index = plan.runs.size();
     r.dataset = d;
@@ -180,16 +203,21 @@ void add_run(Plan& plan, const DatasetConfig& d, const std::vector<StageConfig>&
     canon["seed"] = plan.seed;
     canon["stages"] = json::array();
     for (const auto& s : stages)
-        canon["stages"].push_back({{"stage", s.stage}, {"method", s.method}, {"version", s.info->version}, {"params", s.params.values()}});
+        canon["stages"].push_back({{"stage", s.stage},
+                                   {"method", s.method},
+                                   {"version", s.info->version},
+                                   {"params", s.params.values()}});
     canon["metrics"] = json::array();
     for (const auto& m : plan.metrics)
-        canon["metrics"].push_back({{"metric", m.name}, {"version", m.info->version}, {"params", m.params.values()}});
+        canon["metrics"].push_back(
+            {{"metric", m.name}, {"version", m.info->version}, {"params", m.params.values()}});
     r.run_id = sha256_hex(canon.dump()).substr(0, 16);
     std::string where = d.pointer;
     for (const auto& s : stages) where += " " + s.pointer;
     if (auto [it, fresh] = seen.emplace(r.run_id, where); !fresh)
         fail(file, stages.empty() ? d.pointer : stages.back().pointer,
-             "gives the same run as an earlier entry (" + it->second + "); labels do not make runs differ");
+             "gives the same run as an earlier entry (" + it->second +
+                 "); labels do not make runs differ");
     r.data_seed = derive_seed(plan.seed, d.key);
     r.seed = derive_seed(plan.seed, r.run_id);
     r.axes["dataset"] = d.label;
@@ -208,7 +236,8 @@ void add_run(Plan& plan, const DatasetConfig& d, const std::vector<StageConfig>&
 
 std::vector<MetricSpec> read_metrics(const ojson& m, const std::string& file) {
     if (!m.contains("metrics") || !m["metrics"].is_array() || m["metrics"].empty())
-        fail(file, "/metrics", "expected a non-empty list of metric names or {\"metric\", \"params\"}");
+        fail(file, "/metrics",
+             "expected a non-empty list of metric names or {\"metric\", \"params\"}");
     std::vector<MetricSpec> out;
     auto& reg = Registry::get();
     for (size_t i = 0; i < m["metrics"].size(); ++i) {
@@ -220,16 +249,20 @@ std::vector<MetricSpec> read_metrics(const ojson& m, const std::string& file) {
             name = e.get<std::string>();
         } else {
             check_keys(e, {"metric", "params"}, file, p);
-            if (!e.contains("metric") || !e["metric"].is_string()) fail(file, p + "/metric", "expected the metric name");
+            if (!e.contains("metric") || !e["metric"].is_string())
+                fail(file, p + "/metric", "expected the metric name");
             name = e["metric"].get<std::string>();
             if (e.contains("params")) given = e["params"];
         }
         const MetricInfo* info = reg.metric(name);
-        if (!info) fail(file, e.is_string() ? p : p + "/metric", "unknown metric '" + name + "'; known: " + known_names(reg.metrics()));
+        if (!info)
+            fail(file, e.is_string() ? p : p + "/metric",
+                 "unknown metric '" + name + "'; known: " + known_names(reg.metrics()));
         json params = json::object();
         if (!given.is_object()) fail(file, p + "/params", "expected an object");
         for (const auto& [k, v] : given.items())
-            params[k] = detail::check_value(info->params, k, v, file, p + "/params/" + pointer_token(k), name);
+            params[k] = detail::check_value(info->params, k, v, file,
+                                            p + "/params/" + pointer_token(k), name);
         out.push_back({name, info, resolve_params(info->params, params, file + ": " + p)});
     }
     return out;
@@ -238,7 +271,9 @@ std::vector<MetricSpec> read_metrics(const ojson& m, const std::string& file) {
 }  // namespace
 
 Plan make_plan(const ojson& m, const std::string& file) {
-    check_keys(m, {"name", "seed", "description", "dataset", "datasets", "stages", "sweep", "metrics", "tables", "plots"},
+    check_keys(m,
+               {"name", "seed", "description", "dataset", "datasets", "stages", "sweep", "metrics",
+                "tables", "plots"},
                file, "");
     Plan plan;
     plan.file = file;
@@ -248,7 +283,8 @@ Plan make_plan(const ojson& m, const std::string& file) {
     plan.name = m["name"].get<std::string>();
     for (char c : plan.name)
         if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.'))
-            fail(file, "/name", "use letters, digits, '_', '-' and '.' only (it names the results folder)");
+            fail(file, "/name",
+                 "use letters, digits, '_', '-' and '.' only (it names the results folder)");
     if (m.contains("seed")) {
         if (!m["seed"].is_number_unsigned()) fail(file, "/seed", "expected a non-negative integer");
         plan.seed = m["seed"].get<uint64_t>();
@@ -258,17 +294,22 @@ Plan make_plan(const ojson& m, const std::string& file) {
         plan.description = m["description"].get<std::string>();
     }
     if (m.contains("dataset") == m.contains("datasets"))
-        fail(file, "/dataset", "expected exactly one of \"dataset\" (an entry) or \"datasets\" (a list)");
+        fail(file, "/dataset",
+             "expected exactly one of \"dataset\" (an entry) or \"datasets\" (a list)");
     std::map<std::string, std::vector<Entry>> entries;
-    entries["dataset"] = m.contains("dataset") ? read_entries(ojson::array({m["dataset"]}), "generator", file, "/datasets")
-                                               : read_entries(m["datasets"], "generator", file, "/datasets");
+    entries["dataset"] =
+        m.contains("dataset")
+            ? read_entries(ojson::array({m["dataset"]}), "generator", file, "/datasets")
+            : read_entries(m["datasets"], "generator", file, "/datasets");
     if (m.contains("dataset"))
         for (auto& e : entries["dataset"]) e.pointer = "/dataset";
     if (!m.contains("stages") || !m["stages"].is_object() || m["stages"].empty())
-        fail(file, "/stages", "expected an object {stage name: [method entries]} with at least one stage");
+        fail(file, "/stages",
+             "expected an object {stage name: [method entries]} with at least one stage");
     for (const auto& [stage, list] : m["stages"].items()) {
         if (stage == "dataset" || stage.find('.') != std::string::npos || stage.empty())
-            fail(file, "/stages/" + pointer_token(stage), "stage names may not be 'dataset' or contain '.'");
+            fail(file, "/stages/" + pointer_token(stage),
+                 "stage names may not be 'dataset' or contain '.'");
         plan.stage_names.push_back(stage);
         entries[stage] = read_entries(list, "method", file, "/stages/" + pointer_token(stage));
     }
@@ -285,10 +326,12 @@ Plan make_plan(const ojson& m, const std::string& file) {
                 while (true) {
                     stages.clear();
                     for (size_t s = 0; s < plan.stage_names.size(); ++s)
-                        stages.push_back(make_stage(entries[plan.stage_names[s]][pos[s]], plan.stage_names[s], combo, file));
+                        stages.push_back(make_stage(entries[plan.stage_names[s]][pos[s]],
+                                                    plan.stage_names[s], combo, file));
                     add_run(plan, d, stages, file, seen);
                     size_t s = plan.stage_names.size();
-                    while (s > 0 && ++pos[s - 1] == entries[plan.stage_names[s - 1]].size()) pos[--s] = 0;
+                    while (s > 0 && ++pos[s - 1] == entries[plan.stage_names[s - 1]].size())
+                        pos[--s] = 0;
                     if (s == 0) break;
                 }
             }
@@ -307,9 +350,10 @@ Plan load_plan(const std::string& path) {
         m = ojson::parse(text);
     } catch (const ojson::parse_error& e) {
         size_t line = 1, col = 1;
-        for (size_t i = 0; i + 1 < e.byte && i < text.size(); ++i) text[i] == '\n' ? (++line, col = 1) : ++col;
-        throw ManifestError(path + ": line " + std::to_string(line) + ", column " + std::to_string(col) +
-                            ": invalid JSON (" + e.what() + ")");
+        for (size_t i = 0; i + 1 < e.byte && i < text.size(); ++i)
+            text[i] == '\n' ? (++line, col = 1) : ++col;
+        throw ManifestError(path + ": line " + std::to_string(line) + ", column " +
+                            std::to_string(col) + ": invalid JSON (" + e.what() + ")");
     }
     return make_plan(m, path);
 }

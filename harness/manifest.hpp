@@ -22,7 +22,7 @@ using ojson = nlohmann::ordered_json;
 struct TableSpec {
     std::string title;  // may name axes in braces: "{detector.radius_m}"
     std::vector<std::string> rows, cols;
-    std::string value;  // a reported metric value name
+    std::string value;               // a reported metric value name
     std::string aggregate = "mean";  // mean, median, min, max, std (sample), count
     std::optional<std::string> split;
     int digits = 4;  // significant digits in the Markdown and LaTeX forms

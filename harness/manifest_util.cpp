@@ -4,7 +4,8 @@ namespace pcb::detail {
 
 std::string pointer_token(const std::string& key) {
     std::string out;
-    for (char c : key) out += c == '~' ? std::string("~0") : c == '/' ? std::string("~1") : std::string(1, c);
+    for (char c : key)
+        out += c == '~' ? std::string("~0") : c == '/' ? std::string("~1") : std::string(1, c);
     return out;
 }
 

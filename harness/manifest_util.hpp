@@ -12,7 +12,8 @@ namespace pcb::detail {
 /// Escapes one JSON-pointer token (RFC 6901: '~' -> "~0", '/' -> "~1").
 std::string pointer_token(const std::string& key);
 
-[[noreturn]] void fail(const std::string& file, const std::string& pointer, const std::string& what);
+[[noreturn]] void fail(const std::string& file, const std::string& pointer,
+                       const std::string& what);
 
 /// Fails when `obj` is not an object or has a key outside `allowed`.
 void check_keys(const ojson& obj, const std::vector<std::string>& allowed, const std::string& file,

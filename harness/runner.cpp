@@ -59,7 +59,9 @@ public:
     }
 
 private:
-    static std::string key(const Run& r) { return r.dataset.key + "#" + std::to_string(r.data_seed); }
+    static std::string key(const Run& r) {
+        return r.dataset.key + "#" + std::to_string(r.data_seed);
+    }
     std::mutex mutex_;
     std::map<std::string, size_t> uses_;
     std::map<std::string, std::shared_future<std::shared_ptr<const DatasetItem>>> items_;
@@ -94,8 +96,8 @@ void run_stages_and_metrics(const Plan& plan, const Run& run, const DatasetItem&
     Cloud current = item.input;
     for (const auto& s : run.stages) {
         if (!s.info->make_cloud_stage)
-            throw Error("stage '" + s.stage + "': method '" + s.method + "' is a " + to_string(s.info->kind) +
-                        ", which this runner cannot chain yet");
+            throw Error("stage '" + s.stage + "': method '" + s.method + "' is a " +
+                        to_string(s.info->kind) + ", which this runner cannot chain yet");
         auto stage = s.info->make_cloud_stage(s.params);
         Context ctx{derive_seed(run.seed, s.stage), threads};
         const auto t0 = Clock::now();
@@ -114,7 +116,8 @@ void run_stages_and_metrics(const Plan& plan, const Run& run, const DatasetItem&
     const auto t0 = Clock::now();
     for (const auto& m : plan.metrics) {
         try {
-            for (const auto& [name, value] : m.info->compute(in, m.params)) record["metrics"][name] = value;
+            for (const auto& [name, value] : m.info->compute(in, m.params))
+                record["metrics"][name] = value;
         } catch (const std::exception& e) {
             throw Error("metric '" + m.name + "': " + e.what());
         }
@@ -125,7 +128,8 @@ void run_stages_and_metrics(const Plan& plan, const Run& run, const DatasetItem&
 }  // namespace
 
 int shard_of(const std::string& run_id, int shard_count) {
-    return static_cast<int>(std::stoull(run_id.substr(0, 8), nullptr, 16) % static_cast<uint64_t>(shard_count));
+    return static_cast<int>(std::stoull(run_id.substr(0, 8), nullptr, 16) %
+                            static_cast<uint64_t>(shard_count));
 }
 
 namespace {
@@ -136,8 +140,8 @@ ojson execute_with(const Plan& plan, const Run& run, int threads, DatasetCache* 
         const auto t0 = Clock::now();
         std::shared_ptr<const DatasetItem> item =
             cache ? cache->get(run)
-                  : std::make_shared<const DatasetItem>(
-                        run.dataset.info->make(run.dataset.params, run.dataset.item, run.data_seed));
+                  : std::make_shared<const DatasetItem>(run.dataset.info->make(
+                        run.dataset.params, run.dataset.item, run.data_seed));
         record["timings_s"]["dataset"] = seconds_since(t0);
         run_stages_and_metrics(plan, run, *item, threads, record);
     } catch (const std::exception& e) {
@@ -155,8 +159,8 @@ ojson execute_run(const Plan& plan, const Run& run, int threads) {
 
 RunSummary run_plan(const Plan& plan, const RunOptions& opt) {
     if (opt.shard_count < 1 || opt.shard_index < 0 || opt.shard_index >= opt.shard_count)
-        throw Error("--shard " + std::to_string(opt.shard_index) + "/" + std::to_string(opt.shard_count) +
-                    ": expected I/N with 0 <= I < N");
+        throw Error("--shard " + std::to_string(opt.shard_index) + "/" +
+                    std::to_string(opt.shard_count) + ": expected I/N with 0 <= I < N");
     RunSummary summary;
     summary.planned = plan.runs.size();
     save_manifest(opt.out_dir, plan);
@@ -188,10 +192,12 @@ RunSummary run_plan(const Plan& plan, const RunOptions& opt) {
                 std::lock_guard<std::mutex> lock(count_mutex);
                 ok ? ++summary.ok : ++summary.failed;
             }
-            progress.report(run, ok, seconds_since(t0), ok ? "" : record["error"].get<std::string>());
+            progress.report(run, ok, seconds_since(t0),
+                            ok ? "" : record["error"].get<std::string>());
         }
     };
-    const int jobs = std::max(1, std::min<int>(opt.jobs, static_cast<int>(std::max<size_t>(todo.size(), 1))));
+    const int jobs =
+        std::max(1, std::min<int>(opt.jobs, static_cast<int>(std::max<size_t>(todo.size(), 1))));
     std::vector<std::thread> pool;
     for (int j = 1; j < jobs; ++j) pool.emplace_back(worker);
     worker();

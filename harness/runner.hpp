@@ -10,13 +10,13 @@
 namespace pcb {
 
 struct RunOptions {
-    std::string out_dir;      // results folder (DIR/runs/<run_id>.json)
-    int jobs = 1;             // runs in parallel
-    int threads = 1;          // Context::threads of each run's stages and metrics
-    int shard_index = 0;      // this process runs the runs whose id falls in shard I of N
+    std::string out_dir;  // results folder (DIR/runs/<run_id>.json)
+    int jobs = 1;         // runs in parallel
+    int threads = 1;      // Context::threads of each run's stages and metrics
+    int shard_index = 0;  // this process runs the runs whose id falls in shard I of N
     int shard_count = 1;
-    bool resume = true;       // skip run ids already stored with status ok
-    bool progress = true;     // progress on stderr (a live line on a terminal, plain lines else)
+    bool resume = true;    // skip run ids already stored with status ok
+    bool progress = true;  // progress on stderr (a live line on a terminal, plain lines else)
 };
 
 struct RunSummary {

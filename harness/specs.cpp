@@ -16,13 +16,14 @@ std::string list(const std::vector<std::string>& v) {
     return s;
 }
 
-void check_axis(const Plan& plan, const std::string& axis, const std::string& file, const std::string& p) {
+void check_axis(const Plan& plan, const std::string& axis, const std::string& file,
+                const std::string& p) {
     if (std::find(plan.axis_names.begin(), plan.axis_names.end(), axis) == plan.axis_names.end())
         fail(file, p, "no axis named '" + axis + "'; axes: " + list(plan.axis_names));
 }
 
-std::string get_string(const ojson& t, const std::string& key, const std::string& file, const std::string& p,
-                       bool required, const std::string& fallback = "") {
+std::string get_string(const ojson& t, const std::string& key, const std::string& file,
+                       const std::string& p, bool required, const std::string& fallback = "") {
     if (!t.contains(key)) {
         if (required) fail(file, p + "/" + key, "missing; expected a string");
         return fallback;
@@ -31,8 +32,8 @@ std::string get_string(const ojson& t, const std::string& key, const std::string
     return t[key].get<std::string>();
 }
 
-std::vector<std::string> get_axes(const Plan& plan, const ojson& t, const std::string& key, const std::string& file,
-                                  const std::string& p) {
+std::vector<std::string> get_axes(const Plan& plan, const ojson& t, const std::string& key,
+                                  const std::string& file, const std::string& p) {
     std::vector<std::string> out;
     if (!t.contains(key)) return out;
     const ojson& v = t[key];
@@ -50,7 +51,8 @@ std::vector<std::string> get_axes(const Plan& plan, const ojson& t, const std::s
     return out;
 }
 
-void check_value_name(const Plan& plan, const std::string& value, const std::string& file, const std::string& p) {
+void check_value_name(const Plan& plan, const std::string& value, const std::string& file,
+                      const std::string& p) {
     if (plan_reports(plan, value)) return;
     std::vector<std::string> names;
     for (const auto& m : plan.metrics)
@@ -61,21 +63,25 @@ void check_value_name(const Plan& plan, const std::string& value, const std::str
 std::string get_aggregate(const ojson& t, const std::string& file, const std::string& p) {
     const std::string a = get_string(t, "aggregate", file, p, false, "mean");
     if (std::find(kAggregates.begin(), kAggregates.end(), a) == kAggregates.end())
-        fail(file, p + "/aggregate", "expected one of " + list(kAggregates) + ", got \"" + a + "\"");
+        fail(file, p + "/aggregate",
+             "expected one of " + list(kAggregates) + ", got \"" + a + "\"");
     return a;
 }
 
-bool get_bool(const ojson& t, const std::string& key, const std::string& file, const std::string& p) {
+bool get_bool(const ojson& t, const std::string& key, const std::string& file,
+              const std::string& p) {
     if (!t.contains(key)) return false;
     if (!t[key].is_boolean()) fail(file, p + "/" + key, "expected true or false");
     return t[key].get<bool>();
 }
 
-TableSpec read_table(const Plan& plan, const ojson& t, const std::string& file, const std::string& p) {
+TableSpec read_table(const Plan& plan, const ojson& t, const std::string& file,
+                     const std::string& p) {
     check_keys(t, {"title", "rows", "cols", "value", "aggregate", "split", "digits"}, file, p);
     TableSpec s;
     s.title = get_string(t, "title", file, p, true);
-    if (!t.contains("rows")) fail(file, p + "/rows", "missing; expected an axis name or list of them");
+    if (!t.contains("rows"))
+        fail(file, p + "/rows", "missing; expected an axis name or list of them");
     s.rows = get_axes(plan, t, "rows", file, p);
     s.cols = get_axes(plan, t, "cols", file, p);
     s.value = get_string(t, "value", file, p, true);
@@ -86,18 +92,22 @@ TableSpec read_table(const Plan& plan, const ojson& t, const std::string& file, 
         check_axis(plan, *s.split, file, p + "/split");
     }
     if (t.contains("digits")) {
-        if (!t["digits"].is_number_integer() || t["digits"].get<int>() < 1 || t["digits"].get<int>() > 17)
+        if (!t["digits"].is_number_integer() || t["digits"].get<int>() < 1 ||
+            t["digits"].get<int>() > 17)
             fail(file, p + "/digits", "expected an integer in [1, 17]");
         s.digits = t["digits"].get<int>();
     }
     return s;
 }
 
-PlotSpec read_plot(const Plan& plan, const ojson& t, const std::string& file, const std::string& p) {
-    check_keys(t, {"type", "title", "x", "y", "series", "logx", "logy", "aggregate", "file"}, file, p);
+PlotSpec read_plot(const Plan& plan, const ojson& t, const std::string& file,
+                   const std::string& p) {
+    check_keys(t, {"type", "title", "x", "y", "series", "logx", "logy", "aggregate", "file"}, file,
+               p);
     PlotSpec s;
     s.type = get_string(t, "type", file, p, false, "line");
-    if (s.type != "line" && s.type != "bar") fail(file, p + "/type", "expected \"line\" or \"bar\"");
+    if (s.type != "line" && s.type != "bar")
+        fail(file, p + "/type", "expected \"line\" or \"bar\"");
     s.x = get_string(t, "x", file, p, true);
     check_axis(plan, s.x, file, p + "/x");
     s.y = get_string(t, "y", file, p, true);
@@ -119,18 +129,20 @@ PlotSpec read_plot(const Plan& plan, const ojson& t, const std::string& file, co
 }  // namespace
 
 bool plan_reports(const Plan& plan, const std::string& value_name) {
-    const std::string base = value_name.substr(0, value_name.find('@'));
+    const MetricOutput* out = Registry::get().output_for(value_name);
     for (const auto& m : plan.metrics)
         for (const auto& o : m.info->outputs)
-            if (o.name == value_name || o.name == base || value_name.rfind(o.name + ".", 0) == 0) return true;
+            if (&o == out) return true;
     return false;
 }
 
 std::string slug(const std::string& title) {
     std::string s;
     for (char c : title) {
-        if (std::isalnum(static_cast<unsigned char>(c))) s += static_cast<char>(std::tolower(c));
-        else if (!s.empty() && s.back() != '_') s += '_';
+        if (std::isalnum(static_cast<unsigned char>(c)))
+            s += static_cast<char>(std::tolower(c));
+        else if (!s.empty() && s.back() != '_')
+            s += '_';
     }
     while (!s.empty() && s.back() == '_') s.pop_back();
     return s.empty() ? "table" : s;
@@ -142,8 +154,10 @@ void read_report_specs(const ojson& m, const std::string& file, Plan& plan) {
         if (!m[key].is_array()) fail(file, std::string("/") + key, "expected a list");
         for (size_t i = 0; i < m[key].size(); ++i) {
             const std::string p = std::string("/") + key + "/" + std::to_string(i);
-            if (std::string(key) == "tables") plan.tables.push_back(read_table(plan, m[key][i], file, p));
-            else plan.plots.push_back(read_plot(plan, m[key][i], file, p));
+            if (std::string(key) == "tables")
+                plan.tables.push_back(read_table(plan, m[key][i], file, p));
+            else
+                plan.plots.push_back(read_plot(plan, m[key][i], file, p));
         }
     }
 }

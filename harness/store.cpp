@@ -17,7 +17,8 @@ std::string record_path(const std::string& out_dir, const std::string& run_id) {
 }
 
 void write_record(const std::string& out_dir, const ojson& record) {
-    atomic_write_string(record_path(out_dir, record.at("run_id").get<std::string>()), record.dump(2) + "\n");
+    atomic_write_string(record_path(out_dir, record.at("run_id").get<std::string>()),
+                        record.dump(2) + "\n");
 }
 
 std::map<std::string, ojson> load_records(const std::string& out_dir, bool clean_temp) {
@@ -38,8 +39,8 @@ std::map<std::string, ojson> load_records(const std::string& out_dir, bool clean
             if (id + ".json" != name) throw Error("run_id does not match the file name");
             out.emplace(id, std::move(r));
         } catch (const std::exception& e) {
-            std::cerr << "pcbench: ignoring unreadable record " << entry.path().string() << ": " << e.what()
-                      << "\n";
+            std::cerr << "pcbench: ignoring unreadable record " << entry.path().string() << ": "
+                      << e.what() << "\n";
         }
     }
     return out;
@@ -54,7 +55,8 @@ void save_manifest(const std::string& out_dir, const Plan& plan) {
 Plan load_stored_plan(const std::string& out_dir) {
     const std::string path = (fs::path(out_dir) / "manifest.json").string();
     if (!fs::exists(path))
-        throw Error(out_dir + ": no manifest.json here; is this a folder written by `pcbench run`?");
+        throw Error(out_dir +
+                    ": no manifest.json here; is this a folder written by `pcbench run`?");
     return load_plan(path);
 }
 

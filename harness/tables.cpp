@@ -41,7 +41,8 @@ namespace {
 
 std::string key_of(const ojson& axes, const std::vector<std::string>& names) {
     std::string k;
-    for (const auto& n : names) k += (k.empty() ? "" : " / ") + (axes.contains(n) ? format_value(axes[n]) : "");
+    for (const auto& n : names)
+        k += (k.empty() ? "" : " / ") + (axes.contains(n) ? format_value(axes[n]) : "");
     return k.empty() ? "all" : k;
 }
 
@@ -56,8 +57,10 @@ std::string format_cell(const TableCell& c, const TableSpec& spec, const std::st
     const double v = aggregate(spec.aggregate, c.values);
     if (!std::isfinite(v) || (spec.aggregate == "count" && c.values.empty())) return empty;
     char buf[64];
-    if (std::floor(v) == v && std::fabs(v) < 1e15) std::snprintf(buf, sizeof buf, "%.0f", v);
-    else std::snprintf(buf, sizeof buf, "%.*g", spec.digits, v);
+    if (std::floor(v) == v && std::fabs(v) < 1e15)
+        std::snprintf(buf, sizeof buf, "%.0f", v);
+    else
+        std::snprintf(buf, sizeof buf, "%.*g", spec.digits, v);
     return buf;
 }
 
@@ -65,11 +68,26 @@ std::string latex_escape(const std::string& s) {
     std::string out;
     for (char c : s) {
         switch (c) {
-            case '&': case '%': case '$': case '#': case '_': case '{': case '}': out += std::string("\\") + c; break;
-            case '~': out += "\\textasciitilde{}"; break;
-            case '^': out += "\\textasciicircum{}"; break;
-            case '\\': out += "\\textbackslash{}"; break;
-            default: out += c;
+            case '&':
+            case '%':
+            case '$':
+            case '#':
+            case '_':
+            case '{':
+            case '}':
+                out += std::string("\\") + c;
+                break;
+            case '~':
+                out += "\\textasciitilde{}";
+                break;
+            case '^':
+                out += "\\textasciicircum{}";
+                break;
+            case '\\':
+                out += "\\textbackslash{}";
+                break;
+            default:
+                out += c;
         }
     }
     return out;
@@ -81,7 +99,8 @@ std::vector<Table> build_tables(const Plan& plan, const std::vector<ojson>& reco
     std::vector<Table> out;
     for (const auto& spec : plan.tables) {
         std::vector<std::string> splits;
-        for (const auto& r : records) index_of(splits, spec.split ? format_value(r["axes"][*spec.split]) : "");
+        for (const auto& r : records)
+            index_of(splits, spec.split ? format_value(r["axes"][*spec.split]) : "");
         for (const auto& split : splits) {
             Table t;
             t.spec = &spec;
@@ -91,7 +110,8 @@ std::vector<Table> build_tables(const Plan& plan, const std::vector<ojson>& reco
                 if (spec.split && format_value(r["axes"][*spec.split]) != split) continue;
                 if (title_values.empty()) title_values = r["axes"];
                 const size_t row = index_of(t.row_names, key_of(r["axes"], spec.rows));
-                const size_t col = index_of(t.col_names, spec.cols.empty() ? spec.value : key_of(r["axes"], spec.cols));
+                const size_t col = index_of(
+                    t.col_names, spec.cols.empty() ? spec.value : key_of(r["axes"], spec.cols));
                 t.cells.resize(t.row_names.size());
                 for (auto& line : t.cells) line.resize(std::max(line.size(), t.col_names.size()));
                 const ojson& m = r["metrics"];
@@ -101,7 +121,8 @@ std::vector<Table> build_tables(const Plan& plan, const std::vector<ojson>& reco
                 }
             }
             for (auto& line : t.cells) line.resize(t.col_names.size());
-            t.title = fill_braces(spec.title, title_values, plan.file + ": table \"" + spec.title + "\"");
+            t.title =
+                fill_braces(spec.title, title_values, plan.file + ": table \"" + spec.title + "\"");
             t.file_stem = detail::slug(spec.split ? t.title : spec.title);
             for (const auto& r : spec.rows) t.row_header += (t.row_header.empty() ? "" : " / ") + r;
             out.push_back(std::move(t));
@@ -122,7 +143,8 @@ std::string render_markdown(const Table& t) {
         for (const auto& cell : t.cells[r]) s << " | " << format_cell(cell, *t.spec, "—");
         s << " |\n";
     }
-    s << "\n_" << t.spec->value << ", " << t.spec->aggregate << " over runs; — = no successful run_\n";
+    s << "\n_" << t.spec->value << ", " << t.spec->aggregate
+      << " over runs; — = no successful run_\n";
     return s.str();
 }
 
@@ -135,10 +157,11 @@ std::string render_csv(const Table& t) {
             const double v = aggregate(t.spec->aggregate, cell.values);
             std::string ids;
             for (const auto& id : cell.run_ids) ids += (ids.empty() ? "" : ";") + id;
-            s << csv_field(t.title) << "," << csv_field(t.split_value) << "," << csv_field(t.row_names[r]) << ","
-              << csv_field(t.col_names[c]) << "," << csv_field(t.spec->value) << "," << t.spec->aggregate << ","
-              << (std::isfinite(v) && !cell.values.empty() ? format_number(v) : "—") << "," << cell.values.size()
-              << "," << ids << "\n";
+            s << csv_field(t.title) << "," << csv_field(t.split_value) << ","
+              << csv_field(t.row_names[r]) << "," << csv_field(t.col_names[c]) << ","
+              << csv_field(t.spec->value) << "," << t.spec->aggregate << ","
+              << (std::isfinite(v) && !cell.values.empty() ? format_number(v) : "—") << ","
+              << cell.values.size() << "," << ids << "\n";
         }
     return s.str();
 }
@@ -172,10 +195,14 @@ std::string write_tables(const std::string& out_dir, const std::vector<Table>& t
         const std::string md = render_markdown(t);
         all += md + "\n";
         for (const auto& f : formats) {
-            if (f == "md") atomic_write_string(base.string() + ".md", md);
-            else if (f == "csv") atomic_write_string(base.string() + ".csv", render_csv(t));
-            else if (f == "tex") atomic_write_string(base.string() + ".tex", render_latex(t));
-            else throw Error("--format " + f + ": expected md, csv or tex");
+            if (f == "md")
+                atomic_write_string(base.string() + ".md", md);
+            else if (f == "csv")
+                atomic_write_string(base.string() + ".csv", render_csv(t));
+            else if (f == "tex")
+                atomic_write_string(base.string() + ".tex", render_latex(t));
+            else
+                throw Error("--format " + f + ": expected md, csv or tex");
         }
     }
     return all;

@@ -39,18 +39,21 @@ std::map<std::string, double> hausdorff(const MetricInput& in, const Params&) {
                                    *std::max_element(d.g_to_p.begin(), d.g_to_p.end()))}};
 }
 
-const bool registered_chamfer = Registry::get().add(MetricInfo{
-    "chamfer_l1_avg", 1,
-    "1/2 [mean_p d(p,G) + mean_g d(g,P)], raw coordinates (default Chamfer distance)",
-    {},
-    {{"chamfer_l1_avg", Direction::lower, "cloud units", "symmetric mean NN distance"}},
-    chamfer_l1_avg});
+const bool registered_chamfer = Registry::get().add(
+    MetricInfo{"chamfer_l1_avg",
+               1,
+               "1/2 [mean_p d(p,G) + mean_g d(g,P)], raw coordinates (default Chamfer distance)",
+               {},
+               {{"chamfer_l1_avg", Direction::lower, "cloud units", "symmetric mean NN distance"}},
+               chamfer_l1_avg});
 
-const bool registered_hausdorff = Registry::get().add(MetricInfo{
-    "hausdorff", 1, "max(max_p d(p,G), max_g d(g,P)) (not PU-GAN's sum of the two maxima)",
-    {},
-    {{"hausdorff", Direction::lower, "cloud units", "symmetric Hausdorff distance"}},
-    hausdorff});
+const bool registered_hausdorff = Registry::get().add(
+    MetricInfo{"hausdorff",
+               1,
+               "max(max_p d(p,G), max_g d(g,P)) (not PU-GAN's sum of the two maxima)",
+               {},
+               {{"hausdorff", Direction::lower, "cloud units", "symmetric Hausdorff distance"}},
+               hausdorff});
 
 }  // namespace
 }  // namespace pcb

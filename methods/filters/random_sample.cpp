@@ -18,8 +18,9 @@ struct RandomSample final : CloudStage {
 
     Cloud apply(const Cloud& input, Context& ctx) const override {
         const size_t n = input.size();
-        size_t keep = points > 0 ? static_cast<size_t>(points)
-                                 : static_cast<size_t>(std::llround(ratio * static_cast<double>(n)));
+        size_t keep = points > 0
+                          ? static_cast<size_t>(points)
+                          : static_cast<size_t>(std::llround(ratio * static_cast<double>(n)));
         keep = std::min(keep, n);
         // Partial Fisher-Yates with our own index draw: std::uniform_int_distribution's output is
         // implementation-defined, so it would not give the same subset on every standard library.
@@ -42,7 +43,8 @@ struct RandomSample final : CloudStage {
 PCB_REGISTER_FILTER("random_sample", RandomSample, 1,
                     "seeded uniform random subset without replacement, input order kept",
                     param("points", 0, at_least(0),
-                          "points to keep; 0 = use ratio (more than the input keeps all)", "points"),
+                          "points to keep; 0 = use ratio (more than the input keeps all)",
+                          "points"),
                     param("ratio", 0.5, in_open_closed(0.0, 1.0),
                           "share of points to keep when points = 0"));
 

@@ -48,11 +48,21 @@ struct VoxelGridPcl final : CloudStage {
         check_voxel_count(input, leaf_m);
         const auto leaf = static_cast<float>(leaf_m);
         const int min_pts = static_cast<int>(min_points);
-        if (input.has_intensity())
-            return from_pcl(*voxelize<pcl::PointXYZINormal>(to_pcl_i_normal(input), leaf, min_pts),
-                            input);
-        return from_pcl(*voxelize<pcl::PointXYZRGBNormal>(to_pcl_rgb_normal(input), leaf, min_pts),
-                        input);
+        if (!input.has_intensity())
+            return from_pcl(
+                *voxelize<pcl::PointXYZRGBNormal>(to_pcl_rgb_normal(input), leaf, min_pts), input);
+        Cloud out =
+            from_pcl(*voxelize<pcl::PointXYZINormal>(to_pcl_i_normal(input), leaf, min_pts), input);
+        if (input.has_colors()) {
+            // No PCL point type holds colour and intensity: average the colours in a second pass.
+            // Both passes see the same voxels in the same (voxel-index) order.
+            const Cloud coloured = from_pcl(
+                *voxelize<pcl::PointXYZRGBNormal>(to_pcl_rgb_normal(input), leaf, min_pts), input);
+            if (coloured.size() != out.size())
+                throw Error("voxel_grid_pcl: colour and intensity passes disagree");
+            out.colors = coloured.colors;
+        }
+        return out;
     }
 };
 
