@@ -29,8 +29,11 @@ int main(int argc, char** argv) {
     auto* run = app.add_subcommand("run", "run every run of a manifest (resumes by default)");
     run->add_option("MANIFEST", run_args.manifest, "experiment manifest (JSON)")->required();
     run->add_option("--out", run_args.out, "results folder (default results/<name>)");
-    run->add_option("--jobs,-j", run_args.jobs, "runs in parallel")->check(CLI::PositiveNumber);
+    run->add_option("--jobs,-j", run_args.jobs, "runs in parallel")
+        ->capture_default_str()
+        ->check(CLI::PositiveNumber);
     run->add_option("--threads", run_args.threads, "threads per run for stages and metrics")
+        ->capture_default_str()
         ->check(CLI::PositiveNumber);
     run->add_option("--shard", run_args.shard,
                     "I/N: run only shard I (0-based) of N, split by run id");
@@ -40,7 +43,7 @@ int main(int argc, char** argv) {
     std::string dir, formats = "md,csv,tex";
     auto* report = app.add_subcommand("report", "write runs.csv and the manifest's tables");
     report->add_option("DIR", dir, "results folder of `pcbench run`")->required();
-    report->add_option("--format", formats, "comma-separated: md, csv, tex");
+    report->add_option("--format", formats, "comma-separated: md, csv, tex")->capture_default_str();
 
     std::string baseline, write_baseline;
     auto* compare =

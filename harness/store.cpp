@@ -47,8 +47,19 @@ std::map<std::string, ojson> load_records(const std::string& out_dir, bool clean
 }
 
 void save_manifest(const std::string& out_dir, const Plan& plan) {
-    ojson saved = plan.manifest;
+    const ojson& saved = plan.manifest;
     const std::string path = (fs::path(out_dir) / "manifest.json").string();
+    if (fs::exists(path)) {
+        // One folder holds one experiment: mixing two would make report and compare lie.
+        std::string previous;
+        try {
+            previous = ojson::parse(read_file(path)).value("name", "");
+        } catch (const std::exception&) {
+        }
+        if (!previous.empty() && previous != plan.name)
+            throw Error(out_dir + " holds results of experiment '" + previous + "', not '" +
+                        plan.name + "'; choose another --out");
+    }
     atomic_write_string(path, saved.dump(2) + "\n");
 }
 

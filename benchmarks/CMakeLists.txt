@@ -1,0 +1,5 @@
+find_package(benchmark REQUIRED)
+
+# Our kernels beside their PCL / Open3D peers on the same input, in one binary per kernel.
+add_executable(bench_nn bench_nn.cpp)
+target_link_libraries(bench_nn PRIVATE pcb_objects benchmark::benchmark)
