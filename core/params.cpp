@@ -1,6 +1,7 @@
 #include "core/params.hpp"
 
 #include <cmath>
+#include <cstdint>
 #include <sstream>
 
 #include "core/error.hpp"
@@ -87,11 +88,16 @@ std::string ParamSpec::check(json& value) const {
             return expected + ", got " + value.dump();
         }
         case ParamType::integer:
+            // Integers are int64: refuse what does not fit instead of wrapping it.
             if (value.is_number_float()) {
                 const double v = value.get<double>();
-                if (!std::isfinite(v) || std::floor(v) != v)
+                if (!std::isfinite(v) || std::floor(v) != v || std::fabs(v) >= 9.2e18)
                     return expected + ", got " + value.dump();
                 value = static_cast<int64_t>(v);
+            } else if (value.is_number_unsigned()) {
+                if (value.get<uint64_t>() > static_cast<uint64_t>(INT64_MAX))
+                    return expected + ", got " + value.dump();
+                value = static_cast<int64_t>(value.get<uint64_t>());
             } else if (!value.is_number_integer()) {
                 return expected + ", got " + value.dump();
             }

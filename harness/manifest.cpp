@@ -56,13 +56,14 @@ std::string default_label(const std::string& name, const detail::Expanded& e) {
     return label;
 }
 
+// `single`: the list is the one entry of "dataset", whose pointer has no index.
 std::vector<Entry> read_entries(const ojson& list, const std::string& key, const std::string& file,
-                                const std::string& pointer) {
+                                const std::string& pointer, bool single = false) {
     if (!list.is_array() || list.empty())
         fail(file, pointer, "expected a non-empty list of {\"" + key + "\": ...} entries");
     std::vector<Entry> out;
     for (size_t i = 0; i < list.size(); ++i) {
-        const std::string p = pointer + "/" + std::to_string(i);
+        const std::string p = single ? pointer : pointer + "/" + std::to_string(i);
         const ojson& e = list[i];
         check_keys(e, {key, "label", "params", "grid", "zip"}, file, p);
         if (!e.contains(key) || !e[key].is_string())
@@ -193,7 +194,7 @@ std::vector<DatasetConfig> make_datasets(const Entry& e, const json& combo,
 }
 
 void add_run(Plan& plan, const DatasetConfig& d, const std::vector<StageConfig>& stages,
-             const std::string& file, std::map<std::string, std::string>& seen) {
+             const std::string& file, std::map<std::string, std::vector<std::string>>& seen) {
     Run r;
     r.index = plan.runs.size();
     r.dataset = d;
@@ -212,12 +213,18 @@ void add_run(Plan& plan, const DatasetConfig& d, const std::vector<StageConfig>&
         canon["metrics"].push_back(
             {{"metric", m.name}, {"version", m.info->version}, {"params", m.params.values()}});
     r.run_id = sha256_hex(canon.dump()).substr(0, 16);
-    std::string where = d.pointer;
-    for (const auto& s : stages) where += " " + s.pointer;
-    if (auto [it, fresh] = seen.emplace(r.run_id, where); !fresh)
-        fail(file, stages.empty() ? d.pointer : stages.back().pointer,
-             "gives the same run as an earlier entry (" + it->second +
-                 "); labels do not make runs differ");
+    std::vector<std::string> where = {d.pointer};
+    for (const auto& s : stages) where.push_back(s.pointer);
+    if (auto [it, fresh] = seen.emplace(r.run_id, where); !fresh) {
+        // Blame the first entry that differs from the earlier run's (or the entry itself when one
+        // entry expands to the same configuration twice, e.g. a repeated grid value).
+        size_t k = 0;
+        while (k + 1 < where.size() && where[k] == it->second[k]) ++k;
+        if (where[k] == it->second[k]) k = where.size() - 1;
+        fail(file, where[k],
+             "gives the same run as " + it->second[k] +
+                 " (same method and resolved parameters; labels do not make runs differ)");
+    }
     r.data_seed = derive_seed(plan.seed, d.key);
     r.seed = derive_seed(plan.seed, r.run_id);
     r.axes["dataset"] = d.label;
@@ -286,7 +293,9 @@ Plan make_plan(const ojson& m, const std::string& file) {
             fail(file, "/name",
                  "use letters, digits, '_', '-' and '.' only (it names the results folder)");
     if (m.contains("seed")) {
-        if (!m["seed"].is_number_unsigned()) fail(file, "/seed", "expected a non-negative integer");
+        const ojson& seed = m["seed"];
+        if (!seed.is_number_integer() || (!seed.is_number_unsigned() && seed.get<int64_t>() < 0))
+            fail(file, "/seed", "expected a non-negative integer, got " + seed.dump());
         plan.seed = m["seed"].get<uint64_t>();
     }
     if (m.contains("description")) {
@@ -299,10 +308,8 @@ Plan make_plan(const ojson& m, const std::string& file) {
     std::map<std::string, std::vector<Entry>> entries;
     entries["dataset"] =
         m.contains("dataset")
-            ? read_entries(ojson::array({m["dataset"]}), "generator", file, "/datasets")
+            ? read_entries(ojson::array({m["dataset"]}), "generator", file, "/dataset", true)
             : read_entries(m["datasets"], "generator", file, "/datasets");
-    if (m.contains("dataset"))
-        for (auto& e : entries["dataset"]) e.pointer = "/dataset";
     if (!m.contains("stages") || !m["stages"].is_object() || m["stages"].empty())
         fail(file, "/stages",
              "expected an object {stage name: [method entries]} with at least one stage");
@@ -316,7 +323,7 @@ Plan make_plan(const ojson& m, const std::string& file) {
     plan.metrics = read_metrics(m, file);
     const Sweep sweep = read_sweep(m, entries, file);
 
-    std::map<std::string, std::string> seen;
+    std::map<std::string, std::vector<std::string>> seen;
     for (const auto& combo : sweep.combos)
         for (const auto& de : entries["dataset"])
             for (const auto& d : make_datasets(de, combo, file)) {
