@@ -67,15 +67,15 @@ const DatasetInfo* Registry::dataset(const std::string& name) const {
 
 const MetricOutput* Registry::output_for(const std::string& value_name) const {
     // "fscore@0.01" and "time_s.filter" are reported by the outputs "fscore" and "time_s".
-    auto reports = [&](const std::string& out) {
-        if (value_name == out) return true;
-        if (value_name.size() <= out.size() || value_name.compare(0, out.size(), out) != 0)
-            return false;
-        return value_name[out.size()] == '@' || value_name[out.size()] == '.';
+    auto reports = [&](const MetricOutput& out) {
+        const std::string& n = out.name;
+        if (value_name == n) return true;
+        if (value_name.size() <= n.size() || value_name.compare(0, n.size(), n) != 0) return false;
+        return value_name[n.size()] == '@' || (out.per_stage && value_name[n.size()] == '.');
     };
     for (const auto& [name, info] : metrics_)
         for (const auto& out : info.outputs)
-            if (reports(out.name)) return &out;
+            if (reports(out)) return &out;
     return nullptr;
 }
 

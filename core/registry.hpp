@@ -34,7 +34,8 @@ struct MetricOutput {
     Direction direction = Direction::lower;
     std::string unit;
     std::string doc;
-    bool timing = false;  // wall-clock derived: varies between runs, excluded from determinism
+    bool timing = false;     // wall-clock derived: varies between runs, excluded from determinism
+    bool per_stage = false;  // also reported as "<name>.<stage>" for each stage
 };
 
 /// What a metric sees of a finished run.
@@ -86,7 +87,8 @@ public:
     const MetricInfo* metric(const std::string& name) const;
     const DatasetInfo* dataset(const std::string& name) const;
     /// The registered output that reports value `value_name`: the output of that name, or of the
-    /// part before '@' or '.' ("fscore@0.01" -> "fscore", "time_s.filter" -> "time_s").
+    /// part before '@', or before '.' for per-stage outputs ("fscore@0.01" -> "fscore",
+    /// "time_s.filter" -> "time_s").
     const MetricOutput* output_for(const std::string& value_name) const;
     const std::map<std::string, MethodInfo>& methods() const { return methods_; }
     const std::map<std::string, MetricInfo>& metrics() const { return metrics_; }

@@ -24,6 +24,16 @@ void print_params(const std::vector<ParamSpec>& params) {
     }
 }
 
+// --param errors are usage errors (exit 1), not manifest errors (exit 2).
+template <class Info>
+Params resolve_cli_params(const Info& info, const std::vector<std::string>& params) {
+    try {
+        return resolve_params(info.params, parse_assignments(params), "--param " + info.name);
+    } catch (const ManifestError& e) {
+        throw Error(e.what());
+    }
+}
+
 }  // namespace
 
 int list(const std::string& what) {
@@ -68,7 +78,7 @@ int apply(const std::string& method, const std::string& input, const std::string
                     "'; known: " + known_names(Registry::get().methods()));
     if (!m->make_cloud_stage)
         throw Error("method '" + method + "' does not map a cloud to a cloud");
-    const Params p = resolve_params(m->params, parse_assignments(params), "--param");
+    const Params p = resolve_cli_params(*m, params);
     ReadReport rep;
     ReadOptions ro;
     ro.report = &rep;
@@ -88,7 +98,7 @@ int eval(const std::string& metric, const std::string& pred, const std::string& 
     if (!m)
         throw Error("unknown metric '" + metric +
                     "'; known: " + known_names(Registry::get().metrics()));
-    const Params p = resolve_params(m->params, parse_assignments(params), "--param");
+    const Params p = resolve_cli_params(*m, params);
     const Cloud pc = read_cloud(pred);
     Cloud gc;
     Mesh mc;

@@ -73,10 +73,13 @@ ojson make_baseline(const Plan& plan, const std::vector<ojson>& records) {
 
 CompareResult compare_to_baseline(const std::vector<ojson>& records, const ojson& baseline,
                                   const std::string& baseline_file) {
-    if (!baseline.is_object() || baseline.value("schema", "") != kBaselineSchema ||
-        !baseline.contains("runs"))
+    const bool is_baseline = baseline.is_object() && baseline.contains("schema") &&
+                             baseline["schema"].is_string() &&
+                             baseline["schema"].get<std::string>() == kBaselineSchema &&
+                             baseline.contains("runs") && baseline["runs"].is_object();
+    if (!is_baseline)
         throw Error(baseline_file + ": not a pcbench baseline (expected \"schema\": \"" +
-                    kBaselineSchema + "\")");
+                    kBaselineSchema + "\" and a \"runs\" object)");
     const ojson policy = baseline.value("policy", ojson::object());
     std::map<std::string, const ojson*> by_id;
     for (const auto& r : records) by_id[r["run_id"].get<std::string>()] = &r;
@@ -94,7 +97,8 @@ CompareResult compare_to_baseline(const std::vector<ojson>& records, const ojson
             continue;
         }
         const ojson& cur = (*it->second)["metrics"];
-        for (const auto& [name, bv] : base["metrics"].items()) {
+        const ojson base_metrics = base.value("metrics", ojson::object());
+        for (const auto& [name, bv] : base_metrics.items()) {
             if (ignored(policy, name) || !bv.is_number()) continue;
             ++res.checked;
             const double b = bv.get<double>();

@@ -81,6 +81,10 @@ std::vector<Expanded> expand_entry(const ojson& entry, const std::vector<ParamSp
                      "; zip lists must have equal lengths");
     }
     for (const auto& [name, values] : grid) claim(name, pointer + "/grid/" + pointer_token(name));
+    varying.clear();  // checked above; now in manifest order, for default labels
+    for (const auto& [key, lists] : entry.items())
+        if (key == "grid" || key == "zip")
+            for (const auto& [name, values] : lists.items()) varying.push_back(name);
 
     // zip rows (outer) x grid product (inner, last key fastest).
     std::vector<json> combos{fixed};

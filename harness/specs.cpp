@@ -130,6 +130,13 @@ PlotSpec read_plot(const Plan& plan, const ojson& t, const std::string& file,
 
 bool plan_reports(const Plan& plan, const std::string& value_name) {
     const MetricOutput* out = Registry::get().output_for(value_name);
+    if (out && out->per_stage && value_name.size() > out->name.size() &&
+        value_name[out->name.size()] == '.') {
+        const std::string stage = value_name.substr(out->name.size() + 1);
+        if (std::find(plan.stage_names.begin(), plan.stage_names.end(), stage) ==
+            plan.stage_names.end())
+            return false;
+    }
     for (const auto& m : plan.metrics)
         for (const auto& o : m.info->outputs)
             if (&o == out) return true;

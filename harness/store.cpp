@@ -10,6 +10,21 @@ namespace pcb {
 
 namespace fs = std::filesystem;
 
+namespace {
+// What collect, tables and compare read of a record; anything else is not ours to trust.
+void check_record(const ojson& r) {
+    if (!r.is_object() || r.value("schema", ojson()) != kRecordSchema)
+        throw Error(std::string("not a record of schema ") + kRecordSchema);
+    for (const char* key : {"run_id", "status"})
+        if (!r.contains(key) || !r[key].is_string()) throw Error(std::string("no string ") + key);
+    for (const char* key : {"axes", "metrics", "timings_s", "counts"})
+        if (!r.contains(key) || !r[key].is_object()) throw Error(std::string("no object ") + key);
+    if (!r.contains("index") || !r["index"].is_number_unsigned()) throw Error("no index");
+    if (!r.contains("error") || !(r["error"].is_null() || r["error"].is_string()))
+        throw Error("no error field");
+}
+}  // namespace
+
 std::string runs_dir(const std::string& out_dir) { return (fs::path(out_dir) / "runs").string(); }
 
 std::string record_path(const std::string& out_dir, const std::string& run_id) {
@@ -35,7 +50,8 @@ std::map<std::string, ojson> load_records(const std::string& out_dir, bool clean
         if (entry.path().extension() != ".json") continue;
         try {
             ojson r = ojson::parse(read_file(entry.path().string()));
-            const std::string id = r.at("run_id").get<std::string>();
+            check_record(r);
+            const std::string id = r["run_id"].get<std::string>();
             if (id + ".json" != name) throw Error("run_id does not match the file name");
             out.emplace(id, std::move(r));
         } catch (const std::exception& e) {

@@ -39,10 +39,15 @@ double aggregate(const std::string& how, std::vector<double> v) {
 
 namespace {
 
+// A run's value of an axis, "" when the run lacks it (e.g. filter.leaf_m of an identity run).
+std::string axis_text(const ojson& axes, const std::string& name) {
+    auto it = axes.find(name);
+    return it == axes.end() ? std::string() : format_value(*it);
+}
+
 std::string key_of(const ojson& axes, const std::vector<std::string>& names) {
     std::string k;
-    for (const auto& n : names)
-        k += (k.empty() ? "" : " / ") + (axes.contains(n) ? format_value(axes[n]) : "");
+    for (const auto& n : names) k += (k.empty() ? "" : " / ") + axis_text(axes, n);
     return k.empty() ? "all" : k;
 }
 
@@ -100,15 +105,18 @@ std::vector<Table> build_tables(const Plan& plan, const std::vector<ojson>& reco
     for (const auto& spec : plan.tables) {
         std::vector<std::string> splits;
         for (const auto& r : records)
-            index_of(splits, spec.split ? format_value(r["axes"][*spec.split]) : "");
+            index_of(splits, spec.split ? axis_text(r["axes"], *spec.split) : "");
         for (const auto& split : splits) {
             Table t;
             t.spec = &spec;
             t.split_value = split;
             ojson title_values = ojson::object();
             for (const auto& r : records) {
-                if (spec.split && format_value(r["axes"][*spec.split]) != split) continue;
-                if (title_values.empty()) title_values = r["axes"];
+                if (spec.split && axis_text(r["axes"], *spec.split) != split) continue;
+                if (title_values.empty()) {
+                    for (const auto& a : plan.axis_names) title_values[a] = "";
+                    for (const auto& [k, v] : r["axes"].items()) title_values[k] = v;
+                }
                 const size_t row = index_of(t.row_names, key_of(r["axes"], spec.rows));
                 const size_t col = index_of(
                     t.col_names, spec.cols.empty() ? spec.value : key_of(r["axes"], spec.cols));
@@ -187,6 +195,9 @@ std::string write_tables(const std::string& out_dir, const std::vector<Table>& t
                          const std::vector<std::string>& formats) {
     namespace fs = std::filesystem;
     std::string all;
+    for (const auto& f : formats)
+        if (f != "md" && f != "csv" && f != "tex")
+            throw Error("--format " + f + ": expected md, csv or tex");
     std::map<std::string, int> used;
     for (const auto& t : tables) {
         std::string stem = t.file_stem;

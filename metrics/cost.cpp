@@ -45,7 +45,7 @@ const bool registered_time = Registry::get().add(MetricInfo{
     1,
     "wall time of the stages' own calls (not loading or conversion for the harness)",
     {},
-    {{"time_s", Direction::lower, "s", "sum over stages; time_s.<stage> per stage", true}},
+    {{"time_s", Direction::lower, "s", "sum over stages; time_s.<stage> per stage", true, true}},
     time_s});
 
 }  // namespace
