@@ -3,50 +3,22 @@
 #pragma once
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
-#include <algorithm>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <initializer_list>
 #include <string>
 
 #include "core/error.hpp"
 #include "core/io.hpp"
+#include "test_util.hpp"
 
 namespace pcb::iotest {
 
 namespace fs = std::filesystem;
 
-/// Each test gets its own folder (pid + test name), removed afterwards.
-class IoTest : public ::testing::Test {
-protected:
-    void SetUp() override {
-        const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-        std::string name = std::string(info->test_suite_name()) + "_" + info->name();
-        std::replace(name.begin(), name.end(), '/', '_');
-        dir_ = fs::temp_directory_path() / ("pcb_io_" + std::to_string(::getpid()) + "_" + name);
-        fs::remove_all(dir_);
-        fs::create_directories(dir_);
-    }
-    void TearDown() override {
-        std::error_code ec;
-        fs::remove_all(dir_, ec);
-    }
-    std::string path(const std::string& name) const { return (dir_ / name).string(); }
-    std::string write_file(const std::string& name, const std::string& bytes) const {
-        const std::string p = path(name);
-        std::ofstream(p, std::ios::binary) << bytes;
-        return p;
-    }
-    static std::string read_bytes(const std::string& p) {
-        std::ifstream in(p, std::ios::binary);
-        return std::string(std::istreambuf_iterator<char>(in), {});
-    }
-
-    fs::path dir_;
-};
+/// Each test gets its own folder (pid + test suite + test name), removed afterwards.
+class IoTest : public test::TempDirTest {};
 
 /// Passes when `fn` throws a pcb::Error whose message contains every one of `pieces`.
 template <class F>

@@ -1,16 +1,9 @@
 // The pcbench command line, run as a subprocess (PCB_CLI): help, list, plan, run on an invalid
 // manifest, eval and apply on small hand-written .xyz files with values computed by hand.
-#include <fcntl.h>
 #include <gtest/gtest.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <algorithm>
-#include <cerrno>
 #include <cmath>
-#include <cstdlib>
-#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -20,80 +13,24 @@
 
 #include "core/registry.hpp"
 #include "harness/manifest.hpp"
-
-extern char** environ;
+#include "test_util.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
 using pcb::ojson;
 
-struct CmdResult {
-    int status = -1;  // WEXITSTATUS, or 128 + signal
-    std::string out, err;
-    std::string all() const { return out + err; }
-};
+using pcb::test::CommandResult;
 
-std::string slurp(const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    return std::string(std::istreambuf_iterator<char>(in), {});
-}
-
-/// Each test gets its own folder (pid + test name), removed afterwards.
-class CliTest : public ::testing::Test {
+/// Each test gets its own folder (pid + test suite + test name), removed afterwards.
+class CliTest : public pcb::test::TempDirTest {
 protected:
-    void SetUp() override {
-        const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-        std::string name = std::string(info->test_suite_name()) + "_" + info->name();
-        std::replace(name.begin(), name.end(), '/', '_');
-        dir_ = fs::temp_directory_path() / ("pcb_cli_" + std::to_string(::getpid()) + "_" + name);
-        fs::remove_all(dir_);
-        fs::create_directories(dir_);
-    }
-    void TearDown() override {
-        std::error_code ec;
-        fs::remove_all(dir_, ec);
-    }
-
-    std::string path(const std::string& name) const { return (dir_ / name).string(); }
-    std::string write(const std::string& name, const std::string& text) const {
-        const std::string p = path(name);
-        std::ofstream(p, std::ios::binary) << text;
-        return p;
-    }
-
     /// Runs PCB_CLI with `args` (no shell), stdout and stderr captured separately.
-    CmdResult cli(const std::vector<std::string>& args) const {
-        const std::string out_file = path(".stdout"), err_file = path(".stderr");
-        std::vector<std::string> storage{PCB_CLI};
-        storage.insert(storage.end(), args.begin(), args.end());
-        std::vector<char*> argv;
-        for (auto& s : storage) argv.push_back(s.data());
-        argv.push_back(nullptr);
-        posix_spawn_file_actions_t fa;
-        posix_spawn_file_actions_init(&fa);
-        posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, out_file.c_str(),
-                                         O_WRONLY | O_CREAT | O_TRUNC, 0644);
-        posix_spawn_file_actions_addopen(&fa, STDERR_FILENO, err_file.c_str(),
-                                         O_WRONLY | O_CREAT | O_TRUNC, 0644);
-        CmdResult r;
-        pid_t pid = 0;
-        const int rc = posix_spawn(&pid, PCB_CLI, &fa, nullptr, argv.data(), environ);
-        posix_spawn_file_actions_destroy(&fa);
-        if (rc != 0) {
-            ADD_FAILURE() << "cannot start " << PCB_CLI << ": " << std::strerror(rc);
-            return r;
-        }
-        int st = 0;
-        while (waitpid(pid, &st, 0) < 0 && errno == EINTR) {
-        }
-        r.status = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + (WIFSIGNALED(st) ? WTERMSIG(st) : 0);
-        r.out = slurp(out_file);
-        r.err = slurp(err_file);
-        return r;
+    static CommandResult cli(const std::vector<std::string>& args) {
+        std::vector<std::string> argv{PCB_CLI};
+        argv.insert(argv.end(), args.begin(), args.end());
+        return pcb::test::run_command(argv);
     }
-
-    fs::path dir_;
 };
 
 struct P3 {
@@ -170,15 +107,15 @@ const char* kManifest = R"({
 using CliHelp = CliTest;
 
 TEST_F(CliHelp, ListsSubcommands) {
-    const CmdResult r = cli({"--help"});
-    EXPECT_EQ(r.status, 0) << r.all();
+    const CommandResult r = cli({"--help"});
+    EXPECT_EQ(r.status, 0) << r.output;
     for (const char* sub : {"list", "plan", "run", "report", "compare", "apply", "eval", "dataset"})
         EXPECT_TRUE(contains(r.out, sub)) << sub << "\n" << r.out;
 }
 
 TEST_F(CliHelp, NoSubcommandIsAnError) {
-    const CmdResult r = cli({});
-    EXPECT_NE(r.status, 0) << r.all();
+    const CommandResult r = cli({});
+    EXPECT_NE(r.status, 0) << r.output;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -186,8 +123,8 @@ TEST_F(CliHelp, NoSubcommandIsAnError) {
 using CliList = CliTest;
 
 TEST_F(CliList, MethodsWithEveryParameterDoc) {
-    const CmdResult r = cli({"list", "methods"});
-    ASSERT_EQ(r.status, 0) << r.all();
+    const CommandResult r = cli({"list", "methods"});
+    ASSERT_EQ(r.status, 0) << r.output;
     const auto& reg = pcb::Registry::get();
     ASSERT_FALSE(reg.methods().empty());
     EXPECT_EQ(listed_names(r.out), library_names(reg.methods())) << r.out;
@@ -204,8 +141,8 @@ TEST_F(CliList, MethodsWithEveryParameterDoc) {
 }
 
 TEST_F(CliList, MetricsWithEveryParameterDoc) {
-    const CmdResult r = cli({"list", "metrics"});
-    ASSERT_EQ(r.status, 0) << r.all();
+    const CommandResult r = cli({"list", "metrics"});
+    ASSERT_EQ(r.status, 0) << r.output;
     const auto& reg = pcb::Registry::get();
     ASSERT_FALSE(reg.metrics().empty());
     EXPECT_EQ(listed_names(r.out), library_names(reg.metrics())) << r.out;
@@ -223,8 +160,8 @@ TEST_F(CliList, MetricsWithEveryParameterDoc) {
 }
 
 TEST_F(CliList, DatasetsWithEveryParameterDoc) {
-    const CmdResult r = cli({"list", "datasets"});
-    ASSERT_EQ(r.status, 0) << r.all();
+    const CommandResult r = cli({"list", "datasets"});
+    ASSERT_EQ(r.status, 0) << r.output;
     const auto& reg = pcb::Registry::get();
     ASSERT_FALSE(reg.datasets().empty());
     EXPECT_EQ(listed_names(r.out), library_names(reg.datasets())) << r.out;
@@ -240,8 +177,8 @@ TEST_F(CliList, DatasetsWithEveryParameterDoc) {
 }
 
 TEST_F(CliList, AllByDefaultAndUnknownCategoryRejected) {
-    const CmdResult r = cli({"list"});
-    ASSERT_EQ(r.status, 0) << r.all();
+    const CommandResult r = cli({"list"});
+    ASSERT_EQ(r.status, 0) << r.output;
     for (const char* head : {"METHODS", "METRICS", "DATASETS"}) EXPECT_TRUE(contains(r.out, head));
     EXPECT_NE(cli({"list", "plugins"}).status, 0);
 }
@@ -251,9 +188,9 @@ TEST_F(CliList, AllByDefaultAndUnknownCategoryRejected) {
 using CliPlan = CliTest;
 
 TEST_F(CliPlan, PrintsEveryRunIdOfMakePlan) {
-    const std::string m = write("m.json", kManifest);
-    const CmdResult r = cli({"plan", m});
-    ASSERT_EQ(r.status, 0) << r.all();
+    const std::string m = write_file("m.json", kManifest);
+    const CommandResult r = cli({"plan", m});
+    ASSERT_EQ(r.status, 0) << r.output;
     const pcb::Plan plan = pcb::make_plan(ojson::parse(kManifest), m);
     ASSERT_EQ(plan.runs.size(), 6u);
     std::set<std::string> expected, printed;
@@ -271,9 +208,9 @@ TEST_F(CliPlan, PrintsEveryRunIdOfMakePlan) {
 }
 
 TEST_F(CliPlan, JsonLinesCarryIdsAndAxes) {
-    const std::string m = write("m.json", kManifest);
-    const CmdResult r = cli({"plan", m, "--json"});
-    ASSERT_EQ(r.status, 0) << r.all();
+    const std::string m = write_file("m.json", kManifest);
+    const CommandResult r = cli({"plan", m, "--json"});
+    ASSERT_EQ(r.status, 0) << r.output;
     const pcb::Plan plan = pcb::make_plan(ojson::parse(kManifest), m);
     std::istringstream lines(r.out);
     std::string line;
@@ -294,16 +231,16 @@ TEST_F(CliPlan, JsonLinesCarryIdsAndAxes) {
 TEST_F(CliPlan, InvalidManifestExitsWithStatus2) {
     ojson bad = ojson::parse(kManifest);
     bad["stages"]["filter"][1]["params"]["leaf_m"] = 0;
-    const std::string m = write("bad.json", bad.dump(2));
+    const std::string m = write_file("bad.json", bad.dump(2));
 
-    const CmdResult p = cli({"plan", m});
-    EXPECT_EQ(p.status, 2) << p.all();
+    const CommandResult p = cli({"plan", m});
+    EXPECT_EQ(p.status, 2) << p.output;
     EXPECT_TRUE(contains(p.err, m)) << p.err;
     EXPECT_TRUE(contains(p.err, "/stages/filter/1/params/leaf_m")) << p.err;
 
     const std::string out = path("results");
-    const CmdResult r = cli({"run", m, "--out", out, "--quiet"});
-    EXPECT_EQ(r.status, 2) << r.all();
+    const CommandResult r = cli({"run", m, "--out", out, "--quiet"});
+    EXPECT_EQ(r.status, 2) << r.output;
     EXPECT_TRUE(contains(r.err, m)) << r.err;
     EXPECT_TRUE(contains(r.err, "/stages/filter/1/params/leaf_m")) << r.err;
     EXPECT_FALSE(fs::exists(fs::path(out) / "runs")) << "run created " << out << "/runs";
@@ -314,9 +251,9 @@ TEST_F(CliPlan, InvalidManifestExitsWithStatus2) {
 }
 
 TEST_F(CliPlan, InvalidJsonExitsWithStatus2) {
-    const std::string m = write("broken.json", "{\n  \"name\": \"x\",\n  \"seed\": ,\n}\n");
-    const CmdResult p = cli({"plan", m});
-    EXPECT_EQ(p.status, 2) << p.all();
+    const std::string m = write_file("broken.json", "{\n  \"name\": \"x\",\n  \"seed\": ,\n}\n");
+    const CommandResult p = cli({"plan", m});
+    EXPECT_EQ(p.status, 2) << p.output;
     EXPECT_TRUE(contains(p.err, m)) << p.err;
     EXPECT_TRUE(contains(p.err, "line 3, column 11")) << p.err;
 }
@@ -328,12 +265,12 @@ class CliEvalFiles : public CliTest {
 protected:
     void SetUp() override {
         CliTest::SetUp();
-        pred_ = write("pred.xyz", "0 0 0\n1 0 0\n");
-        gt_ = write("gt.xyz", "0 0 0.5\n");
+        pred_ = write_file("pred.xyz", "0 0 0\n1 0 0\n");
+        gt_ = write_file("gt.xyz", "0 0 0.5\n");
     }
     ojson eval_json(const std::string& metric) {
-        const CmdResult r = cli({"eval", metric, "--pred", pred_, "--gt", gt_});
-        EXPECT_EQ(r.status, 0) << r.all();
+        const CommandResult r = cli({"eval", metric, "--pred", pred_, "--gt", gt_});
+        EXPECT_EQ(r.status, 0) << r.output;
         // Exactly one JSON object on stdout.
         ojson j;
         try {
@@ -365,8 +302,8 @@ TEST_F(CliEvalFiles, HausdorffByHand) {
 }
 
 TEST_F(CliEvalFiles, UnknownMetricListsKnownOnes) {
-    const CmdResult r = cli({"eval", "chamfer", "--pred", pred_, "--gt", gt_});
-    EXPECT_NE(r.status, 0) << r.all();
+    const CommandResult r = cli({"eval", "chamfer", "--pred", pred_, "--gt", gt_});
+    EXPECT_NE(r.status, 0) << r.output;
     EXPECT_TRUE(contains(r.err, "chamfer")) << r.err;
     for (const auto& [name, m] : pcb::Registry::get().metrics()) {
         if (test_only(name)) continue;
@@ -376,9 +313,9 @@ TEST_F(CliEvalFiles, UnknownMetricListsKnownOnes) {
 }
 
 TEST_F(CliEvalFiles, UnknownMetricParamIsAnError) {
-    const CmdResult r =
+    const CommandResult r =
         cli({"eval", "chamfer_l1_avg", "--pred", pred_, "--gt", gt_, "--param", "k=3"});
-    EXPECT_NE(r.status, 0) << r.all();
+    EXPECT_NE(r.status, 0) << r.output;
     EXPECT_TRUE(contains(r.err, "k")) << r.err;
     EXPECT_TRUE(r.out.empty()) << r.out;
 }
@@ -394,11 +331,11 @@ TEST_F(CliApply, VoxelGridGivesClusterCentroids) {
     const P3 a[] = {{0.25, 0.25, 0.25}, {0.75, 0.25, 0.25}, {0.25, 0.75, 0.25}, {0.25, 0.25, 0.75}};
     for (const auto& p : a) pts.push_back(p);
     for (const auto& p : a) pts.push_back({p.x + 2, p.y + 2, p.z + 2});
-    const std::string in = write("in.xyz", xyz_text(pts)), out = path("out.xyz");
-    const CmdResult r = cli({"apply", "voxel_grid_pcl", in, out, "--param", "leaf_m=1.0"});
-    ASSERT_EQ(r.status, 0) << r.all();
+    const std::string in = write_file("in.xyz", xyz_text(pts)), out = path("out.xyz");
+    const CommandResult r = cli({"apply", "voxel_grid_pcl", in, out, "--param", "leaf_m=1.0"});
+    ASSERT_EQ(r.status, 0) << r.output;
     std::vector<P3> got = read_xyz_points(out);
-    ASSERT_EQ(got.size(), 2u) << slurp(out);
+    ASSERT_EQ(got.size(), 2u) << read_bytes(out);
     std::sort(got.begin(), got.end(), [](const P3& l, const P3& r) { return l.x < r.x; });
     const double c[2] = {0.375, 2.375};
     for (int k = 0; k < 2; ++k) {
@@ -411,16 +348,16 @@ TEST_F(CliApply, VoxelGridGivesClusterCentroids) {
 TEST_F(CliApply, RandomSampleIsASeededSubset) {
     std::vector<P3> pts;
     for (int i = 0; i < 10; ++i) pts.push_back({double(i), double(2 * i), double(-3 * i)});
-    const std::string in = write("in.xyz", xyz_text(pts));
+    const std::string in = write_file("in.xyz", xyz_text(pts));
     const std::string o1 = path("o1.xyz"), o2 = path("o2.xyz");
-    const CmdResult r1 =
+    const CommandResult r1 =
         cli({"apply", "random_sample", in, o1, "--param", "points=3", "--seed", "42"});
-    ASSERT_EQ(r1.status, 0) << r1.all();
-    const CmdResult r2 =
+    ASSERT_EQ(r1.status, 0) << r1.output;
+    const CommandResult r2 =
         cli({"apply", "random_sample", in, o2, "--param", "points=3", "--seed", "42"});
-    ASSERT_EQ(r2.status, 0) << r2.all();
+    ASSERT_EQ(r2.status, 0) << r2.output;
     const std::vector<P3> got = read_xyz_points(o1);
-    ASSERT_EQ(got.size(), 3u) << slurp(o1);
+    ASSERT_EQ(got.size(), 3u) << read_bytes(o1);
     std::set<int> seen;
     for (const auto& p : got) {
         const int i = static_cast<int>(std::lround(p.x));
@@ -431,24 +368,24 @@ TEST_F(CliApply, RandomSampleIsASeededSubset) {
         seen.insert(i);
     }
     EXPECT_EQ(seen.size(), 3u);  // without replacement
-    EXPECT_EQ(slurp(o1), slurp(o2));
+    EXPECT_EQ(read_bytes(o1), read_bytes(o2));
 }
 
 TEST_F(CliApply, MalformedInputNamesTheFile) {
-    const std::string in = write("bad.xyz", "0 0 0\n1 zero 0\n"), out = path("out.xyz");
-    const CmdResult r = cli({"apply", "identity", in, out});
-    EXPECT_NE(r.status, 0) << r.all();
+    const std::string in = write_file("bad.xyz", "0 0 0\n1 zero 0\n"), out = path("out.xyz");
+    const CommandResult r = cli({"apply", "identity", in, out});
+    EXPECT_NE(r.status, 0) << r.output;
     EXPECT_TRUE(contains(r.err, in)) << r.err;
     EXPECT_FALSE(fs::exists(out));
 }
 
 TEST_F(CliApply, UnknownMethodOrParamIsAnError) {
-    const std::string in = write("in.xyz", "0 0 0\n1 1 1\n"), out = path("out.xyz");
-    const CmdResult u = cli({"apply", "voxel", in, out});
-    EXPECT_NE(u.status, 0) << u.all();
+    const std::string in = write_file("in.xyz", "0 0 0\n1 1 1\n"), out = path("out.xyz");
+    const CommandResult u = cli({"apply", "voxel", in, out});
+    EXPECT_NE(u.status, 0) << u.output;
     EXPECT_TRUE(contains(u.err, "voxel_grid_pcl")) << u.err;
-    const CmdResult p = cli({"apply", "voxel_grid_pcl", in, out, "--param", "leaf_m=0"});
-    EXPECT_NE(p.status, 0) << p.all();
+    const CommandResult p = cli({"apply", "voxel_grid_pcl", in, out, "--param", "leaf_m=0"});
+    EXPECT_NE(p.status, 0) << p.output;
     EXPECT_TRUE(contains(p.err, "leaf_m")) << p.err;
     EXPECT_FALSE(fs::exists(out));
 }

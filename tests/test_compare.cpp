@@ -1,18 +1,15 @@
 // CI gate (harness/compare) and result store (harness/store) over records fabricated by hand
 // for an inline manifest. Tables and runs.csv: tests/test_report.cpp.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
-#include <atomic>
 #include <filesystem>
-#include <fstream>
-#include <random>
 
 #include "core/error.hpp"
 #include "core/registry.hpp"
 #include "harness/compare.hpp"
 #include "harness/manifest.hpp"
 #include "harness/store.hpp"
+#include "test_util.hpp"
 
 namespace {
 
@@ -268,30 +265,14 @@ TEST_F(CompareTest, NonStringSchemaThrowsPcbError) {
 
 // --- store ---
 
-struct TempDir {
-    fs::path path;
-    TempDir() {
-        static std::atomic<int> counter{0};
-        std::random_device rd;
-        path = fs::temp_directory_path() / ("pcb_test_store_" + std::to_string(::getpid()) + "_" +
-                                            std::to_string(rd()) + "_" + std::to_string(counter++));
-        fs::create_directories(path);
-    }
-    ~TempDir() {
-        std::error_code ec;
-        fs::remove_all(path, ec);
-    }
-};
-
-void write_text(const fs::path& p, const std::string& text) {
-    std::ofstream(p, std::ios::binary) << text;
-}
+using pcb::test::TempDir;
+using pcb::test::write_text;
 
 class StoreTest : public ::testing::Test {
 protected:
     TempDir dir;
     pcb::Plan plan = compare_plan();
-    std::string out() const { return dir.path.string(); }
+    std::string out() const { return dir.path; }
     ojson rec(size_t i) const {
         ojson r = make_record(plan, plan.runs[i]);
         r["metrics"]["chamfer_l1_avg"] = 0.1 + 0.2;  // needs all 17 digits to round-trip
@@ -304,7 +285,7 @@ TEST_F(StoreTest, WriteLoadRoundTrip) {
     pcb::write_record(out(), rec(0));
     pcb::write_record(out(), rec(3));
     EXPECT_TRUE(fs::exists(pcb::record_path(out(), plan.runs[0].run_id)));
-    EXPECT_EQ(pcb::record_path(out(), "abc"), (dir.path / "runs" / "abc.json").string());
+    EXPECT_EQ(pcb::record_path(out(), "abc"), (fs::path(dir.path) / "runs" / "abc.json").string());
     const auto loaded = pcb::load_records(out());
     ASSERT_EQ(loaded.size(), 2u);
     EXPECT_EQ(loaded.at(plan.runs[0].run_id), rec(0));

@@ -2,18 +2,16 @@
 // runs.csv, over records fabricated by hand for an inline manifest so every cell is known.
 // compare and the result store: tests/test_compare.cpp.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
-#include <atomic>
 #include <cmath>
 #include <filesystem>
-#include <random>
 
 #include "core/error.hpp"
 #include "core/fs.hpp"
 #include "harness/collect.hpp"
 #include "harness/manifest.hpp"
 #include "harness/tables.hpp"
+#include "test_util.hpp"
 
 namespace {
 
@@ -111,20 +109,7 @@ std::vector<std::vector<std::string>> parse_csv(const std::string& text) {
     return rows;
 }
 
-struct TempDir {
-    fs::path path;
-    TempDir() {
-        static std::atomic<int> counter{0};
-        std::random_device rd;
-        path = fs::temp_directory_path() / ("pcb_test_report_" + std::to_string(::getpid()) + "_" +
-                                            std::to_string(rd()) + "_" + std::to_string(counter++));
-        fs::create_directories(path);
-    }
-    ~TempDir() {
-        std::error_code ec;
-        fs::remove_all(path, ec);
-    }
-};
+using pcb::test::TempDir;
 
 class ReportTables : public ::testing::Test {
 protected:
@@ -280,18 +265,18 @@ TEST_F(ReportTables, LatexBooktabsAndEscapes) {
 
 TEST_F(ReportTables, WriteTablesFilesAndFormats) {
     TempDir dir;
-    const std::string all = pcb::write_tables(dir.path.string(), tables, {"md", "csv", "tex"});
+    const std::string all = pcb::write_tables(dir.path, tables, {"md", "csv", "tex"});
     for (const auto& t : tables) {
-        const fs::path base = dir.path / "tables" / t.file_stem;
+        const fs::path base = fs::path(dir.path) / "tables" / t.file_stem;
         EXPECT_EQ(pcb::read_file(base.string() + ".md"), pcb::render_markdown(t));
         EXPECT_EQ(pcb::read_file(base.string() + ".csv"), pcb::render_csv(t));
         EXPECT_EQ(pcb::read_file(base.string() + ".tex"), pcb::render_latex(t));
         EXPECT_NE(all.find(pcb::render_markdown(t)), std::string::npos);
     }
-    EXPECT_TRUE(fs::exists(dir.path / "tables" / "points_kept_at_0_01.csv"));
+    EXPECT_TRUE(fs::exists(dir.file("tables/points_kept_at_0_01.csv")));
     TempDir other;
-    EXPECT_THROW(pcb::write_tables(other.path.string(), tables, {"xls"}), pcb::Error);
-    EXPECT_FALSE(fs::exists(other.path / "tables" / "chamfer_by_filter.md"));
+    EXPECT_THROW(pcb::write_tables(other.path, tables, {"xls"}), pcb::Error);
+    EXPECT_FALSE(fs::exists(other.file("tables/chamfer_by_filter.md")));
 }
 
 TEST(ReportRunsCsv, OneRowPerPlannedRunRoundTrips) {
@@ -306,7 +291,7 @@ TEST(ReportRunsCsv, OneRowPerPlannedRunRoundTrips) {
     EXPECT_EQ(records[2]["axes"], plan.runs[2].axes);
 
     TempDir dir;
-    const std::string path = (dir.path / "runs.csv").string();
+    const std::string path = dir.file("runs.csv");
     pcb::write_runs_csv(path, plan, records);
     const auto rows = parse_csv(pcb::read_file(path));
     ASSERT_EQ(rows.size(), 1 + plan.runs.size());

@@ -1,6 +1,10 @@
-// Helpers shared by the end-to-end tests: temp folders, running the CLI, reading records.
+// Helpers shared by the tests: temp folders (plain and per-test fixture), running commands,
+// listing and writing files.
 #pragma once
 
+#include <gtest/gtest.h>
+
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -14,12 +18,29 @@ struct TempDir {
     std::string file(const std::string& name) const { return path + "/" + name; }
 };
 
-struct CommandResult {
-    int status = -1;     // exit status, or 128 + signal
-    std::string output;  // stdout and stderr together
+/// Each test gets its own folder (pid + test suite + test name), removed afterwards.
+class TempDirTest : public ::testing::Test {
+protected:
+    void SetUp() override;
+    void TearDown() override;
+
+    std::string path(const std::string& name) const { return (dir_ / name).string(); }
+    /// Writes `bytes` (binary) to path(name) and returns that path.
+    std::string write_file(const std::string& name, const std::string& bytes) const;
+    static std::string read_bytes(const std::string& path);
+
+    std::filesystem::path dir_;
 };
 
-/// Runs `args` (args[0] = program) and waits; output captured.
+struct CommandResult {
+    int status = -1;     // exit status, or 128 + signal
+    std::string out;     // stdout
+    std::string err;     // stderr
+    std::string output;  // both: out followed by err
+};
+
+/// Runs `args` (args[0] = program, no shell) and waits; stdout and stderr captured separately.
+/// Throws std::runtime_error when the program cannot be started.
 CommandResult run_command(const std::vector<std::string>& args);
 
 /// Starts `args` in the background with output to `log_path`; returns the pid.
@@ -28,6 +49,7 @@ int spawn_command(const std::vector<std::string>& args, const std::string& log_p
 /// Names of the files under `dir` (not recursive), sorted.
 std::vector<std::string> list_files(const std::string& dir);
 
+/// Writes `text` to `path` as is (binary).
 void write_text(const std::string& path, const std::string& text);
 
 }  // namespace pcb::test
