@@ -3,3 +3,6 @@ find_package(benchmark REQUIRED)
 # Our kernels beside their PCL / Open3D peers on the same input, in one binary per kernel.
 add_executable(bench_nn bench_nn.cpp)
 target_link_libraries(bench_nn PRIVATE pcb_objects benchmark::benchmark)
+
+add_executable(bench_emd bench_emd.cpp)
+target_link_libraries(bench_emd PRIVATE pcb_objects benchmark::benchmark)

@@ -28,6 +28,9 @@ struct MethodInfo {
 enum class Direction { lower, higher, none };
 const char* to_string(Direction d);
 
+/// Combines the sufficient statistics of several runs into one pooled value.
+using PoolFn = std::function<double(const std::vector<std::map<std::string, double>>&)>;
+
 /// One value a metric reports. Names may carry a parameter suffix after '@' ("fscore@0.01").
 struct MetricOutput {
     std::string name;
@@ -36,17 +39,32 @@ struct MetricOutput {
     std::string doc;
     bool timing = false;     // wall-clock derived: varies between runs, excluded from determinism
     bool per_stage = false;  // also reported as "<name>.<stage>" for each stage
+    PoolFn pool = {};        // set when the value has a pooled form (all points of all runs)
 };
 
-/// What a metric sees of a finished run.
+struct MetricCache;  // metrics/cache.hpp: work shared by the metrics of one run
+
+/// What a metric sees of a finished run. Pointers are null when the run has no such thing.
 struct MetricInput {
     const Cloud* pred = nullptr;   // output of the last stage
     const Cloud* input = nullptr;  // the dataset item's input cloud
     const Cloud* gt = nullptr;     // ground-truth points (may be empty)
-    const Mesh* mesh = nullptr;    // ground-truth mesh, null when the dataset has none
+    const Mesh* mesh = nullptr;    // ground-truth mesh
+    // Registration: T_target_source estimated and true, and the source cloud (for rms_deviation_m).
+    const Pose* T_est = nullptr;
+    const Pose* T_gt = nullptr;
+    const Cloud* source = nullptr;
+    // Keypoints of two views A and B, T_AB mapping B into A, and cloud B (visibility).
+    const Keypoints* kp_a = nullptr;
+    const Keypoints* kp_b = nullptr;
+    const Pose* T_ab = nullptr;
+    const Cloud* cloud_b = nullptr;
     std::map<std::string, double> stage_time_s;  // stage name -> wall time of its own call
     uint64_t seed = 0;
     int threads = 1;
+    std::shared_ptr<MetricCache> cache;  // null: each metric computes for itself
+    /// Sufficient statistics for the `pooled` table aggregate, by value name (filled by metrics).
+    std::map<std::string, std::map<std::string, double>>* pool_stats = nullptr;
 };
 
 struct MetricInfo {

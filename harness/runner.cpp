@@ -11,6 +11,7 @@
 #include "harness/progress.hpp"
 #include "harness/provenance.hpp"
 #include "harness/store.hpp"
+#include "metrics/cache.hpp"
 
 namespace pcb {
 
@@ -92,6 +93,9 @@ void run_stages_and_metrics(const Plan& plan, const Run& run, const DatasetItem&
     in.mesh = item.mesh.get();
     in.seed = run.seed;
     in.threads = threads;
+    in.cache = make_metric_cache();
+    std::map<std::string, std::map<std::string, double>> pool_stats;
+    in.pool_stats = &pool_stats;
     record["counts"]["points_in"] = item.input.size();
     Cloud current = item.input;
     for (const auto& s : run.stages) {
@@ -123,6 +127,9 @@ void run_stages_and_metrics(const Plan& plan, const Run& run, const DatasetItem&
         }
     }
     record["timings_s"]["metrics"] = seconds_since(t0);
+    record["pool_stats"] = ojson::object();
+    for (const auto& [value, stats] : pool_stats)
+        for (const auto& [k, v] : stats) record["pool_stats"][value][k] = v;
 }
 
 }  // namespace

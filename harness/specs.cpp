@@ -8,7 +8,8 @@ namespace pcb::detail {
 
 namespace {
 
-const std::vector<std::string> kAggregates = {"mean", "median", "min", "max", "std", "count"};
+const std::vector<std::string> kAggregates = {"mean", "median", "min",   "max",
+                                              "std",  "count",  "pooled"};
 
 std::string list(const std::vector<std::string>& v) {
     std::string s;
@@ -87,6 +88,12 @@ TableSpec read_table(const Plan& plan, const ojson& t, const std::string& file,
     s.value = get_string(t, "value", file, p, true);
     check_value_name(plan, s.value, file, p + "/value");
     s.aggregate = get_aggregate(t, file, p);
+    if (s.aggregate == "pooled") {
+        const MetricOutput* out = Registry::get().output_for(s.value);
+        if (!out || !out->pool)
+            fail(file, p + "/aggregate",
+                 "'" + s.value + "' has no pooled form; use mean, median, ...");
+    }
     if (t.contains("split")) {
         s.split = get_string(t, "split", file, p, true);
         check_axis(plan, *s.split, file, p + "/split");
@@ -120,6 +127,8 @@ PlotSpec read_plot(const Plan& plan, const ojson& t, const std::string& file,
     s.logx = get_bool(t, "logx", file, p);
     s.logy = get_bool(t, "logy", file, p);
     s.aggregate = get_aggregate(t, file, p);
+    if (s.aggregate == "pooled")
+        fail(file, p + "/aggregate", "plots take mean, median, min, max, std or count");
     s.file = get_string(t, "file", file, p, false, slug(s.title));
     if (s.file.empty() || s.file.find('/') != std::string::npos || s.file[0] == '.')
         fail(file, p + "/file", "expected a plain file name without folders");

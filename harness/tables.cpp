@@ -9,6 +9,7 @@
 
 #include "core/error.hpp"
 #include "core/fs.hpp"
+#include "core/registry.hpp"
 #include "harness/collect.hpp"
 #include "harness/specs.hpp"
 
@@ -37,6 +38,13 @@ double aggregate(const std::string& how, std::vector<double> v) {
     throw Error("unknown aggregate '" + how + "'");
 }
 
+double cell_value(const TableCell& cell, const TableSpec& spec) {
+    if (spec.aggregate != "pooled") return aggregate(spec.aggregate, cell.values);
+    const MetricOutput* out = Registry::get().output_for(spec.value);
+    if (!out || !out->pool || cell.pool_stats.empty()) return std::nan("");
+    return out->pool(cell.pool_stats);
+}
+
 namespace {
 
 // A run's value of an axis, "" when the run lacks it (e.g. filter.leaf_m of an identity run).
@@ -59,7 +67,7 @@ size_t index_of(std::vector<std::string>& list, const std::string& key) {
 }
 
 std::string format_cell(const TableCell& c, const TableSpec& spec, const std::string& empty) {
-    const double v = aggregate(spec.aggregate, c.values);
+    const double v = cell_value(c, spec);
     if (!std::isfinite(v) || (spec.aggregate == "count" && c.values.empty())) return empty;
     char buf[64];
     if (std::floor(v) == v && std::fabs(v) < 1e15)
@@ -126,6 +134,14 @@ std::vector<Table> build_tables(const Plan& plan, const std::vector<ojson>& reco
                 if (r["status"] == "ok" && m.contains(spec.value) && m[spec.value].is_number()) {
                     t.cells[row][col].values.push_back(m[spec.value].get<double>());
                     t.cells[row][col].run_ids.push_back(r["run_id"].get<std::string>());
+                    if (spec.aggregate == "pooled") {
+                        std::map<std::string, double> stats;
+                        const auto ps = r.value("pool_stats", ojson::object());
+                        if (ps.contains(spec.value))
+                            for (const auto& [k, v] : ps[spec.value].items())
+                                stats[k] = v.get<double>();
+                        t.cells[row][col].pool_stats.push_back(stats);
+                    }
                 }
             }
             for (auto& line : t.cells) line.resize(t.col_names.size());
@@ -162,7 +178,7 @@ std::string render_csv(const Table& t) {
     for (size_t r = 0; r < t.row_names.size(); ++r)
         for (size_t c = 0; c < t.col_names.size(); ++c) {
             const TableCell& cell = t.cells[r][c];
-            const double v = aggregate(t.spec->aggregate, cell.values);
+            const double v = cell_value(cell, *t.spec);
             std::string ids;
             for (const auto& id : cell.run_ids) ids += (ids.empty() ? "" : ";") + id;
             s << csv_field(t.title) << "," << csv_field(t.split_value) << ","

@@ -1,9 +1,11 @@
 // Tables declared in a manifest, from the stored records: rows x cols of one metric value,
-// aggregated over the runs of each cell (mean, median, min, max, std = sample std, count), one
+// aggregated over the runs of each cell (mean, median, min, max, std = sample std, count, or
+// pooled: the value over all points of all runs, for metrics that support it), one
 // table per value of the split axis. Written as Markdown, CSV (long form: one line per cell with
 // the run ids behind it) and LaTeX (booktabs). An empty cell is "—" ("---" in LaTeX).
 #pragma once
 
+#include <map>
 #include <string>
 #include <vector>
 
@@ -17,7 +19,12 @@ double aggregate(const std::string& how, std::vector<double> values);
 struct TableCell {
     std::vector<double> values;
     std::vector<std::string> run_ids;
+    std::vector<std::map<std::string, double>> pool_stats;  // for aggregate "pooled"
 };
+
+/// The cell's number: the aggregate of its values, or for "pooled" the metric's pool function over
+/// the runs' sufficient statistics (all points of all runs). NaN when undefined.
+double cell_value(const TableCell& cell, const TableSpec& spec);
 
 struct Table {
     std::string title, file_stem, split_value;

@@ -1,59 +1,123 @@
 // Surface distances between the method output P and the ground-truth points G (METRICS.md,
-// "Surface distances"): chamfer_l1_avg and hausdorff. Distances in double from a k-d tree.
+// "Surface distances"): chamfer_l1_avg, chamfer_l2sq_sum, hausdorff, fscore@tau. The NN distances
+// are computed once per run (metrics/cache.hpp) and shared by these metrics.
 #include <algorithm>
+#include <cmath>
 #include <numeric>
 
 #include "core/error.hpp"
 #include "core/knn.hpp"
-#include "core/registry.hpp"
+#include "metrics/cache.hpp"
+#include "metrics/pooling.hpp"
 
 namespace pcb {
 namespace {
 
-struct TwoWay {
-    std::vector<double> p_to_g, g_to_p;
-};
-
-TwoWay two_way_distances(const MetricInput& in, const char* metric) {
-    if (!in.pred || in.pred->empty())
-        throw Error(std::string(metric) + ": the method output P is empty");
-    if (!in.gt || in.gt->empty())
-        throw Error(std::string(metric) + ": no ground-truth points G (the dataset gives none)");
-    const KdTree g_tree(in.gt->points), p_tree(in.pred->points);
-    return {nn_distances(in.pred->points, g_tree, in.threads),
-            nn_distances(in.gt->points, p_tree, in.threads)};
-}
-
-double mean(const std::vector<double>& v) {
-    return std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
-}
+double sum(const std::vector<double>& v) { return std::accumulate(v.begin(), v.end(), 0.0); }
 
 std::map<std::string, double> chamfer_l1_avg(const MetricInput& in, const Params&) {
-    const TwoWay d = two_way_distances(in, "chamfer_l1_avg");
-    return {{"chamfer_l1_avg", 0.5 * (mean(d.p_to_g) + mean(d.g_to_p))}};
+    const auto d = two_way_distances(in, "chamfer_l1_avg");
+    const double sp = sum(d->p_to_g), sg = sum(d->g_to_p);
+    const double np = static_cast<double>(d->p_to_g.size()),
+                 ng = static_cast<double>(d->g_to_p.size());
+    add_pool_stats(in, "chamfer_l1_avg", {{"sum_p", sp}, {"n_p", np}, {"sum_g", sg}, {"n_g", ng}});
+    return {{"chamfer_l1_avg", 0.5 * (sp / np + sg / ng)}};
+}
+
+// x <- (x - mean) / max ||x - mean||, each cloud on its own (PU-GAN / MPU evaluate.py).
+std::vector<Vec3f> normalised(const std::vector<Vec3f>& pts) {
+    Vec3d c = Vec3d::Zero();
+    for (const auto& p : pts) c += p.cast<double>();
+    c /= static_cast<double>(pts.size());
+    double r = 0;
+    for (const auto& p : pts) r = std::max(r, (p.cast<double>() - c).norm());
+    if (r == 0) r = 1;
+    std::vector<Vec3f> out;
+    out.reserve(pts.size());
+    for (const auto& p : pts) out.push_back(((p.cast<double>() - c) / r).cast<float>());
+    return out;
+}
+
+double mean_sq_nn(const std::vector<Vec3f>& from, const std::vector<Vec3f>& to, int threads) {
+    const KdTree tree(to);
+    double s = 0;
+    for (double d : nn_distances(from, tree, threads)) s += d * d;
+    return s / static_cast<double>(from.size());
+}
+
+std::map<std::string, double> chamfer_l2sq_sum(const MetricInput& in, const Params&) {
+    if (!in.pred || in.pred->empty()) throw Error("chamfer_l2sq_sum: the method output P is empty");
+    if (!in.gt || in.gt->empty()) throw Error("chamfer_l2sq_sum: no ground-truth points G");
+    const auto p = normalised(in.pred->points), g = normalised(in.gt->points);
+    return {{"chamfer_l2sq_sum", mean_sq_nn(p, g, in.threads) + mean_sq_nn(g, p, in.threads)}};
 }
 
 std::map<std::string, double> hausdorff(const MetricInput& in, const Params&) {
-    const TwoWay d = two_way_distances(in, "hausdorff");
-    return {{"hausdorff", std::max(*std::max_element(d.p_to_g.begin(), d.p_to_g.end()),
-                                   *std::max_element(d.g_to_p.begin(), d.g_to_p.end()))}};
+    const auto d = two_way_distances(in, "hausdorff");
+    return {{"hausdorff", std::max(*std::max_element(d->p_to_g.begin(), d->p_to_g.end()),
+                                   *std::max_element(d->g_to_p.begin(), d->g_to_p.end()))}};
 }
 
-const bool registered_chamfer = Registry::get().add(
-    MetricInfo{"chamfer_l1_avg",
-               1,
-               "1/2 [mean_p d(p,G) + mean_g d(g,P)], raw coordinates (default Chamfer distance)",
-               {},
-               {{"chamfer_l1_avg", Direction::lower, "cloud units", "symmetric mean NN distance"}},
-               chamfer_l1_avg});
+std::map<std::string, double> fscore(const MetricInput& in, const Params& params) {
+    const double tau = params.real("tau");
+    const auto d = two_way_distances(in, "fscore");
+    auto hits = [tau](const std::vector<double>& v) {
+        return static_cast<double>(
+            std::count_if(v.begin(), v.end(), [tau](double x) { return x <= tau; }));
+    };
+    const double hp = hits(d->p_to_g), hg = hits(d->g_to_p);
+    const double np = static_cast<double>(d->p_to_g.size()),
+                 ng = static_cast<double>(d->g_to_p.size());
+    const double precision = hp / np, recall = hg / ng;
+    const double f = precision + recall > 0 ? 2 * precision * recall / (precision + recall) : 0.0;
+    const std::string at = "@" + json(tau).dump();
+    const std::map<std::string, double> stats = {
+        {"hits_p", hp}, {"n_p", np}, {"hits_g", hg}, {"n_g", ng}};
+    add_pool_stats(in, "fscore" + at, stats);
+    add_pool_stats(in, "precision" + at, stats);
+    add_pool_stats(in, "recall" + at, stats);
+    return {{"fscore" + at, f}, {"precision" + at, precision}, {"recall" + at, recall}};
+}
 
-const bool registered_hausdorff = Registry::get().add(
-    MetricInfo{"hausdorff",
-               1,
-               "max(max_p d(p,G), max_g d(g,P)) (not PU-GAN's sum of the two maxima)",
-               {},
-               {{"hausdorff", Direction::lower, "cloud units", "symmetric Hausdorff distance"}},
-               hausdorff});
+const bool registered = [] {
+    auto& reg = Registry::get();
+    reg.add(MetricInfo{
+        "chamfer_l1_avg",
+        1,
+        "1/2 [mean_p d(p,G) + mean_g d(g,P)], raw coordinates (default Chamfer distance)",
+        {},
+        {{"chamfer_l1_avg", Direction::lower, "cloud units", "symmetric mean NN distance", false,
+          false, pool_two_way_mean}},
+        chamfer_l1_avg});
+    reg.add(MetricInfo{
+        "chamfer_l2sq_sum",
+        1,
+        "mean_p d(p,G)^2 + mean_g d(g,P)^2, each cloud first normalised on its own to the unit "
+        "sphere (PU-GAN, PU-GCN, MPU evaluate.py)",
+        {},
+        {{"chamfer_l2sq_sum", Direction::lower, "normalised units^2", "squared Chamfer, summed"}},
+        chamfer_l2sq_sum});
+    reg.add(
+        MetricInfo{"hausdorff",
+                   1,
+                   "max(max_p d(p,G), max_g d(g,P)) (not PU-GAN's sum of the two maxima)",
+                   {},
+                   {{"hausdorff", Direction::lower, "cloud units", "symmetric Hausdorff distance"}},
+                   hausdorff});
+    reg.add(MetricInfo{
+        "fscore",
+        1,
+        "F = 2PR/(P+R) with precision P = share of p with d(p,G) <= tau and recall R = share of g "
+        "with d(g,P) <= tau; 0 when P+R = 0. Reported as fscore@tau, precision@tau, recall@tau",
+        {param("tau", 0.01, positive(), "distance threshold", "cloud units")},
+        {{"fscore", Direction::higher, "", "F-score at tau", false, false, pool_fscore},
+         {"precision", Direction::higher, "", "share of output points within tau of G", false,
+          false, pool_ratio("hits_p", "n_p")},
+         {"recall", Direction::higher, "", "share of ground-truth points within tau of P", false,
+          false, pool_ratio("hits_g", "n_g")}},
+        fscore});
+    return true;
+}();
 
 }  // namespace
 }  // namespace pcb
