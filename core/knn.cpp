@@ -53,6 +53,20 @@ std::vector<size_t> KdTree::knn(const Vec3f& q, size_t k) const {
     return index;
 }
 
+std::vector<size_t> KdTree::within(const Vec3f& q, double r) const {
+    // nanoflann compares float squared distances with '<': search a little wider, decide in double.
+    const float search_sq = static_cast<float>(r * r * (1.0 + 1e-5) + 1e-30);
+    std::vector<std::pair<size_t, float>> found;
+    impl_->tree.radiusSearch(q.data(), search_sq, found, nanoflann::SearchParams(32, 0.f, false));
+    std::vector<size_t> out;
+    out.reserve(found.size());
+    const Vec3d qd = q.cast<double>();
+    for (const auto& f : found)
+        if ((points_[f.first].cast<double>() - qd).norm() <= r) out.push_back(f.first);
+    std::sort(out.begin(), out.end());
+    return out;
+}
+
 std::vector<double> nn_distances(const std::vector<Vec3f>& queries, const KdTree& target,
                                  int threads) {
     std::vector<double> out(queries.size());

@@ -21,6 +21,8 @@ public:
     size_t nearest(const Vec3f& q) const;
     /// Indices of the k nearest points, nearest first.
     std::vector<size_t> knn(const Vec3f& q, size_t k) const;
+    /// Indices of the points within distance r of q (||p - q|| <= r, checked in double), sorted.
+    std::vector<size_t> within(const Vec3f& q, double r) const;
     size_t size() const { return points_.size(); }
     const Vec3f& point(size_t i) const { return points_[i]; }
 

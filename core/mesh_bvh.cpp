@@ -8,6 +8,33 @@
 
 namespace pcb {
 
+namespace {
+
+// Closest point of segment [a, b] to p, as the parameter t in [0, 1] (0 for a point segment).
+double segment_t(const Vec3d& p, const Vec3d& a, const Vec3d& b) {
+    const Vec3d ab = b - a;
+    const double len_sq = ab.squaredNorm();
+    return len_sq > 0 ? std::clamp((p - a).dot(ab) / len_sq, 0.0, 1.0) : 0.0;
+}
+
+// A triangle with (near) zero area: the closest point lies on one of its edges.
+Vec3d closest_on_degenerate(const Vec3d& p, const Vec3d& a, const Vec3d& b, const Vec3d& c,
+                            Vec3d* bary) {
+    const double t_ab = segment_t(p, a, b), t_bc = segment_t(p, b, c), t_ca = segment_t(p, c, a);
+    const Vec3d q_ab = a + t_ab * (b - a), q_bc = b + t_bc * (c - b), q_ca = c + t_ca * (a - c);
+    const double d_ab = (q_ab - p).squaredNorm(), d_bc = (q_bc - p).squaredNorm(),
+                 d_ca = (q_ca - p).squaredNorm();
+    Vec3d w(1 - t_ab, t_ab, 0), q = q_ab;
+    if (d_bc < d_ab && d_bc <= d_ca)
+        w = Vec3d(0, 1 - t_bc, t_bc), q = q_bc;
+    else if (d_ca < d_ab && d_ca < d_bc)
+        w = Vec3d(t_ca, 0, 1 - t_ca), q = q_ca;
+    if (bary) *bary = w;
+    return q;
+}
+
+}  // namespace
+
 Vec3d closest_point_on_triangle(const Vec3d& p, const Vec3d& a, const Vec3d& b, const Vec3d& c,
                                 Vec3d* bary) {
     auto out = [&](double u, double v, double w) {
@@ -15,6 +42,9 @@ Vec3d closest_point_on_triangle(const Vec3d& p, const Vec3d& a, const Vec3d& b, 
         return Vec3d(u * a + v * b + w * c);
     };
     const Vec3d ab = b - a, ac = c - a, ap = p - a;
+    const double scale = std::max(ab.squaredNorm(), ac.squaredNorm());
+    if (ab.cross(ac).squaredNorm() <= 1e-24 * scale * scale)  // Ericson's divisions need area
+        return closest_on_degenerate(p, a, b, c, bary);
     const double d1 = ab.dot(ap), d2 = ac.dot(ap);
     if (d1 <= 0 && d2 <= 0) return out(1, 0, 0);  // vertex region A
     const Vec3d bp = p - b;

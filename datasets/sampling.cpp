@@ -7,7 +7,9 @@
 
 namespace pcb {
 
-Cloud sample_surface_uniform(const Mesh& mesh, size_t n, std::mt19937_64& rng, bool with_normals) {
+Cloud sample_surface_uniform(const Mesh& mesh, size_t n, std::mt19937_64& rng, bool with_normals,
+                             std::vector<int32_t>* triangles) {
+    if (triangles) triangles->clear();
     if (mesh.triangles.empty()) throw Error("sample_surface_uniform: the mesh has no triangles");
     std::vector<double> cumulative(mesh.triangles.size());
     double total = 0.0;
@@ -33,6 +35,7 @@ Cloud sample_surface_uniform(const Mesh& mesh, size_t n, std::mt19937_64& rng, b
         double u = uniform01(rng), v = uniform01(rng);
         if (u + v > 1.0) u = 1.0 - u, v = 1.0 - v;
         out.points.push_back((a + u * (b - a) + v * (c - a)).cast<float>());
+        if (triangles) triangles->push_back(static_cast<int32_t>(i));
         if (with_normals) {
             const Vec3d nrm = (b - a).cross(c - a);
             const double len = nrm.norm();

@@ -10,7 +10,9 @@ namespace pcb {
 /// n points uniform on the surface: a triangle drawn with probability proportional to its area,
 /// then a uniform barycentric point (u, v ~ U(0,1), reflected when u + v > 1). Normals are the
 /// triangles' unit normals (right-hand rule) when `with_normals`.
-Cloud sample_surface_uniform(const Mesh& mesh, size_t n, std::mt19937_64& rng, bool with_normals);
+/// `triangles`, when given, receives the triangle index of every sample.
+Cloud sample_surface_uniform(const Mesh& mesh, size_t n, std::mt19937_64& rng, bool with_normals,
+                             std::vector<int32_t>* triangles = nullptr);
 
 /// Adds isotropic Gaussian noise of standard deviation sigma to every position.
 void add_gaussian_noise(Cloud& cloud, double sigma, std::mt19937_64& rng);

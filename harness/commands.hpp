@@ -1,6 +1,7 @@
 // The pcbench subcommands, one function each; main.cpp only parses arguments.
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -18,9 +19,13 @@ int report(const std::string& dir, const std::string& formats);
 int compare(const std::string& dir, const std::string& baseline, const std::string& write_baseline);
 int apply(const std::string& method, const std::string& input, const std::string& output,
           const std::vector<std::string>& params, uint64_t seed, int threads);
-int eval(const std::string& metric, const std::string& pred, const std::string& gt,
-         const std::string& mesh, const std::vector<std::string>& params, uint64_t seed,
-         int threads);
+struct EvalArgs {
+    std::string metric, pred, gt, mesh, t_est, t_gt, cloud, kp_a, kp_b, t_ab, cloud_b;
+    std::vector<std::string> params;
+    uint64_t seed = 0;
+    int threads = 1;
+};
+int eval(const EvalArgs& args);
 int export_dataset(const std::string& manifest, const std::string& dir);
 
 }  // namespace pcb::cli

@@ -6,9 +6,11 @@
 
 #include "core/error.hpp"
 #include "core/io.hpp"
+#include "core/pose_io.hpp"
 #include "core/registry.hpp"
 #include "harness/commands.hpp"
 #include "harness/manifest.hpp"
+#include "metrics/cache.hpp"
 
 namespace pcb::cli {
 
@@ -91,28 +93,43 @@ int apply(const std::string& method, const std::string& input, const std::string
     return 0;
 }
 
-int eval(const std::string& metric, const std::string& pred, const std::string& gt,
-         const std::string& mesh, const std::vector<std::string>& params, uint64_t seed,
-         int threads) {
-    const MetricInfo* m = Registry::get().metric(metric);
+namespace {
+
+Keypoints read_keypoints(const std::string& path) {
+    Keypoints k;
+    k.points = read_cloud(path).points;
+    k.source_index.assign(k.points.size(), -1);
+    k.response.assign(k.points.size(), 0.f);
+    return k;
+}
+
+}  // namespace
+
+int eval(const EvalArgs& a) {
+    const MetricInfo* m = Registry::get().metric(a.metric);
     if (!m)
-        throw Error("unknown metric '" + metric +
+        throw Error("unknown metric '" + a.metric +
                     "'; known: " + known_names(Registry::get().metrics()));
-    const Params p = resolve_cli_params(*m, params);
-    const Cloud pc = read_cloud(pred);
-    Cloud gc;
-    Mesh mc;
+    const Params p = resolve_cli_params(*m, a.params);
+    // Every file that was given is loaded; each metric says which inputs it lacks.
+    Cloud pred, gt, cloud, cloud_b;
+    Mesh mesh;
+    Pose t_est, t_gt, t_ab;
+    Keypoints kp_a, kp_b;
     MetricInput in;
-    in.pred = &pc;
-    in.input = &pc;
-    if (!gt.empty()) gc = read_cloud(gt);
-    in.gt = &gc;
-    if (!mesh.empty()) {
-        mc = read_mesh(mesh);
-        in.mesh = &mc;
-    }
-    in.seed = seed;
-    in.threads = threads;
+    if (!a.pred.empty()) pred = read_cloud(a.pred), in.pred = &pred, in.input = &pred;
+    if (!a.gt.empty()) gt = read_cloud(a.gt), in.gt = &gt;
+    if (!a.mesh.empty()) mesh = read_mesh(a.mesh), in.mesh = &mesh;
+    if (!a.t_est.empty()) t_est = read_pose_matrix(a.t_est), in.T_est = &t_est;
+    if (!a.t_gt.empty()) t_gt = read_pose_matrix(a.t_gt), in.T_gt = &t_gt;
+    if (!a.cloud.empty()) cloud = read_cloud(a.cloud), in.source = &cloud;
+    if (!a.kp_a.empty()) kp_a = read_keypoints(a.kp_a), in.kp_a = &kp_a;
+    if (!a.kp_b.empty()) kp_b = read_keypoints(a.kp_b), in.kp_b = &kp_b;
+    if (!a.t_ab.empty()) t_ab = read_pose_matrix(a.t_ab), in.T_ab = &t_ab;
+    if (!a.cloud_b.empty()) cloud_b = read_cloud(a.cloud_b), in.cloud_b = &cloud_b;
+    in.seed = a.seed;
+    in.threads = a.threads;
+    in.cache = make_metric_cache();
     ojson out = ojson::object();
     for (const auto& [name, value] : m->compute(in, p)) out[name] = value;
     std::cout << out.dump() << "\n";

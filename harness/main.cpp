@@ -54,7 +54,7 @@ int main(int argc, char** argv) {
         compare->add_option("--write-baseline", write_baseline, "write a baseline from DIR");
     base_opt->excludes(write_opt);
 
-    std::string method, input, output, metric, pred, gt, mesh;
+    std::string method, input, output;
     std::vector<std::string> params;
     uint64_t seed = 0;
     int threads = 1;
@@ -68,18 +68,26 @@ int main(int argc, char** argv) {
     apply->add_option("--seed", seed, "seed of Context::seed");
     apply->add_option("--threads", threads, "threads for the method")->check(CLI::PositiveNumber);
 
-    auto* eval =
-        app.add_subcommand("eval", "compute one metric on files and print its values as JSON");
-    eval->add_option("METRIC", metric, "metric name (see `pcbench list metrics`)")->required();
-    eval->add_option("--pred", pred, "predicted / method output cloud")
-        ->required()
-        ->check(CLI::ExistingFile);
-    eval->add_option("--gt", gt, "ground-truth cloud")->check(CLI::ExistingFile);
-    eval->add_option("--mesh", mesh, "ground-truth mesh (.off .obj .ply)")
-        ->check(CLI::ExistingFile);
-    eval->add_option("--param,-p", params, "metric parameter key=value (repeatable)");
-    eval->add_option("--seed", seed, "seed for randomised metrics");
-    eval->add_option("--threads", threads, "threads")->check(CLI::PositiveNumber);
+    pcb::cli::EvalArgs ev;
+    auto* eval = app.add_subcommand(
+        "eval", "compute one metric on files and print its values as one JSON object");
+    eval->add_option("METRIC", ev.metric, "metric name (see `pcbench list metrics`)")->required();
+    auto file = [&](const char* flag, std::string& target, const char* doc) {
+        eval->add_option(flag, target, doc)->check(CLI::ExistingFile);
+    };
+    file("--pred", ev.pred, "predicted / method output cloud (surface metrics)");
+    file("--gt", ev.gt, "ground-truth cloud");
+    file("--mesh", ev.mesh, "ground-truth mesh (.off .obj .ply)");
+    file("--t-est", ev.t_est, "estimated T_target_source, 4x4 text matrix (transform metrics)");
+    file("--t-gt", ev.t_gt, "true T_target_source, 4x4 text matrix");
+    file("--cloud", ev.cloud, "source cloud (rms_deviation_m's centroid and radius)");
+    file("--kp-a", ev.kp_a, "keypoints of view A, a cloud file (repeatability)");
+    file("--kp-b", ev.kp_b, "keypoints of view B, a cloud file");
+    file("--t-ab", ev.t_ab, "T_AB mapping B into A's frame, 4x4 text matrix");
+    file("--cloud-b", ev.cloud_b, "cloud of view B (repeatability_visible)");
+    eval->add_option("--param,-p", ev.params, "metric parameter key=value (repeatable)");
+    eval->add_option("--seed", ev.seed, "seed for randomised metrics");
+    eval->add_option("--threads", ev.threads, "threads")->check(CLI::PositiveNumber);
 
     auto* dataset = app.add_subcommand("dataset", "export a manifest's dataset items as PLY files");
     dataset->add_option("MANIFEST", manifest, "experiment manifest (JSON)")->required();
@@ -99,7 +107,7 @@ int main(int argc, char** argv) {
             return pcb::cli::compare(dir, baseline, write_baseline);
         }
         if (*apply) return pcb::cli::apply(method, input, output, params, seed, threads);
-        if (*eval) return pcb::cli::eval(metric, pred, gt, mesh, params, seed, threads);
+        if (*eval) return pcb::cli::eval(ev);
         if (*dataset) return pcb::cli::export_dataset(manifest, dir);
     } catch (const pcb::ManifestError& e) {
         std::cerr << "pcbench: invalid manifest: " << e.what() << "\n";

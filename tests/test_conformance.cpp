@@ -73,11 +73,25 @@ TEST(Conformance, EveryMetricReportsItsRegisteredOutputs) {
     Mesh mesh;
     mesh.vertices = {Vec3f(0, 0, 0), Vec3f(0.2f, 0, 0), Vec3f(0.2f, 0.2f, 0), Vec3f(0, 0.2f, 0)};
     mesh.triangles = {{0, 1, 2}, {0, 2, 3}};
+    // Every input a metric may need: poses, keypoints of two views, view B's cloud.
+    Pose t_gt = Pose::Identity(), t_est = Pose::Identity();
+    t_gt.translate(Vec3d(0.01, 0, 0));
+    t_est.rotate(Eigen::AngleAxisd(0.02, Vec3d::UnitZ()));
+    Keypoints kp_a, kp_b;
+    for (size_t i = 0; i < 20; ++i) {
+        kp_a.points.push_back(pred.points[i * 3]);
+        kp_b.points.push_back(gt.points[i * 5]);
+        kp_a.source_index.push_back(static_cast<int64_t>(i * 3));
+        kp_b.source_index.push_back(static_cast<int64_t>(i * 5));
+        kp_a.response.push_back(1.f), kp_b.response.push_back(1.f);
+    }
     for (const auto& [name, info] : Registry::get().metrics()) {
         SCOPED_TRACE(name);
         ASSERT_FALSE(info.outputs.empty());
         MetricInput in;
         in.pred = &pred, in.input = &pred, in.gt = &gt, in.mesh = &mesh;
+        in.T_est = &t_est, in.T_gt = &t_gt, in.source = &gt;
+        in.kp_a = &kp_a, in.kp_b = &kp_b, in.T_ab = &t_gt, in.cloud_b = &gt;
         in.stage_time_s = {{"filter", 0.5}};
         in.seed = 5;
         const auto a = info.compute(in, defaults(info.params));
