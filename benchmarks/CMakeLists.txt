@@ -6,3 +6,7 @@ target_link_libraries(bench_nn PRIVATE pcb_objects benchmark::benchmark)
 
 add_executable(bench_emd bench_emd.cpp)
 target_link_libraries(bench_emd PRIVATE pcb_objects benchmark::benchmark)
+
+find_package(OpenMP REQUIRED)
+add_executable(bench_chamfer bench_chamfer.cpp)
+target_link_libraries(bench_chamfer PRIVATE pcb_objects benchmark::benchmark OpenMP::OpenMP_CXX)

@@ -79,6 +79,20 @@ void BM_NnDistances_Open3dKdTreeFlann(benchmark::State& state) {
     state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * n));
 }
 
+// The two halves of ours: building the index, and querying a built one.
+void BM_KdTreeBuild_Ours(benchmark::State& state) {
+    const auto& target = sample(static_cast<size_t>(state.range(0)), 1);
+    for (auto _ : state) benchmark::DoNotOptimize(pcb::KdTree(target.points).size());
+}
+void BM_KdTreeQueries_Ours(benchmark::State& state) {
+    const auto n = static_cast<size_t>(state.range(0));
+    const pcb::KdTree tree(sample(n, 1).points);
+    const auto& queries = sample(n, 2);
+    for (auto _ : state) benchmark::DoNotOptimize(pcb::nn_distances(queries.points, tree, 1));
+}
+BENCHMARK(BM_KdTreeBuild_Ours)->Arg(1000000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_KdTreeQueries_Ours)->Arg(1000000)->Unit(benchmark::kMillisecond);
+
 BENCHMARK(BM_NnDistances_Ours)->Arg(20000)->Arg(200000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_NnDistances_PclKdTreeFlann)->Arg(20000)->Arg(200000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_NnDistances_Open3dKdTreeFlann)->Arg(20000)->Arg(200000)->Unit(benchmark::kMillisecond);

@@ -4,6 +4,8 @@
 #include <nanoflann.hpp>
 #include <thread>
 
+constexpr size_t kLeafSize = 10;
+
 #include "core/error.hpp"
 
 namespace pcb {
@@ -20,13 +22,80 @@ struct PointsAdaptor {
 };
 using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, PointsAdaptor>,
                                                  PointsAdaptor, 3, size_t>;
+
+// Spreads the low 21 bits of x so that two zero bits separate each (for 63-bit Morton codes).
+uint64_t spread_bits(uint64_t x) {
+    x &= 0x1fffff;
+    x = (x | x << 32) & 0x1f00000000ffffULL;
+    x = (x | x << 16) & 0x1f0000ff0000ffULL;
+    x = (x | x << 8) & 0x100f00f00f00f00fULL;
+    x = (x | x << 4) & 0x10c30c30c30c30c3ULL;
+    x = (x | x << 2) & 0x1249249249249249ULL;
+    return x;
+}
+
+// Indices of pts along a Morton curve (ties by index: deterministic).
+std::vector<uint32_t> morton_order(const std::vector<Vec3f>& pts) {
+    Eigen::AlignedBox3f box;
+    for (const auto& p : pts) box.extend(p);
+    const Vec3f lo = box.min();
+    const float extent = std::max(box.sizes().maxCoeff(), 1e-30f);
+    const float scale = 2097151.0f / extent;
+    std::vector<std::pair<uint64_t, uint32_t>> keyed(pts.size());
+    for (size_t i = 0; i < pts.size(); ++i) {
+        const Vec3f q = ((pts[i] - lo) * scale).cwiseMax(0.f).cwiseMin(2097151.f);
+        keyed[i] = {spread_bits(static_cast<uint64_t>(q.x())) |
+                        spread_bits(static_cast<uint64_t>(q.y())) << 1 |
+                        spread_bits(static_cast<uint64_t>(q.z())) << 2,
+                    static_cast<uint32_t>(i)};
+    }
+    // LSD radix sort on the 63-bit keys, 16 bits a pass (stable, so ties keep index order).
+    std::vector<std::pair<uint64_t, uint32_t>> tmp(keyed.size());
+    for (int shift = 0; shift < 64; shift += 16) {
+        std::vector<size_t> count(65537, 0);
+        for (const auto& k : keyed) ++count[((k.first >> shift) & 0xffff) + 1];
+        for (size_t b = 1; b < count.size(); ++b) count[b] += count[b - 1];
+        for (const auto& k : keyed) tmp[count[(k.first >> shift) & 0xffff]++] = k;
+        keyed.swap(tmp);
+    }
+    std::vector<uint32_t> order(pts.size());
+    for (size_t i = 0; i < pts.size(); ++i) order[i] = keyed[i].second;
+    return order;
+}
+
+// k = 1 result set that starts from a known candidate: its distance bounds the search from the
+// first node, so a good hint (the previous query's answer) prunes most of the tree.
+struct NearestFrom {
+    float best_sq;
+    size_t best;
+    bool addPoint(float sq, size_t i) {
+        if (sq < best_sq) best_sq = sq, best = i;
+        return true;
+    }
+    float worstDist() const { return best_sq; }
+    bool full() const { return true; }
+};
+
 }  // namespace
 
+// nanoflann indexes a Morton-ordered copy of the points, so the points of a leaf sit together in
+// memory (queries ~2x faster on a million unordered points than on the caller's order).
 struct KdTree::Impl {
+    std::vector<uint32_t> perm;  // sorted index -> caller's index (declared before `sorted`)
+    std::vector<uint32_t> rank;  // caller's index -> sorted index
+    std::vector<Vec3f> sorted;
     PointsAdaptor adaptor;
     Tree tree;
     explicit Impl(const std::vector<Vec3f>& pts)
-        : adaptor{pts}, tree(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(10)) {
+        : perm(morton_order(pts)),
+          rank(pts.size()),
+          sorted(pts.size()),
+          adaptor{sorted},
+          tree(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(kLeafSize)) {
+        for (size_t i = 0; i < pts.size(); ++i) {
+            sorted[i] = pts[perm[i]];
+            rank[perm[i]] = static_cast<uint32_t>(i);
+        }
         tree.buildIndex();
     }
 };
@@ -41,7 +110,14 @@ size_t KdTree::nearest(const Vec3f& q) const {
     size_t index = 0;
     float sq_dist = 0.f;
     impl_->tree.knnSearch(q.data(), 1, &index, &sq_dist);
-    return index;
+    return impl_->perm[index];
+}
+
+size_t KdTree::nearest_from(const Vec3f& q, size_t hint) const {
+    const size_t s = impl_->rank[hint];
+    NearestFrom result{(impl_->sorted[s] - q).squaredNorm(), s};
+    impl_->tree.findNeighbors(result, q.data(), nanoflann::SearchParams());
+    return impl_->perm[result.best];
 }
 
 std::vector<size_t> KdTree::knn(const Vec3f& q, size_t k) const {
@@ -50,6 +126,7 @@ std::vector<size_t> KdTree::knn(const Vec3f& q, size_t k) const {
     std::vector<float> sq_dist(k);
     const size_t found = impl_->tree.knnSearch(q.data(), k, index.data(), sq_dist.data());
     index.resize(found);
+    for (auto& i : index) i = impl_->perm[i];
     return index;
 }
 
@@ -61,18 +138,29 @@ std::vector<size_t> KdTree::within(const Vec3f& q, double r) const {
     std::vector<size_t> out;
     out.reserve(found.size());
     const Vec3d qd = q.cast<double>();
-    for (const auto& f : found)
-        if ((points_[f.first].cast<double>() - qd).norm() <= r) out.push_back(f.first);
+    for (const auto& f : found) {
+        const size_t i = impl_->perm[f.first];
+        if ((points_[i].cast<double>() - qd).norm() <= r) out.push_back(i);
+    }
     std::sort(out.begin(), out.end());
     return out;
 }
 
+const std::vector<uint32_t>& KdTree::curve_order() const { return impl_->perm; }
+
 std::vector<double> nn_distances(const std::vector<Vec3f>& queries, const KdTree& target,
-                                 int threads) {
+                                 int threads, const KdTree* queries_tree) {
     std::vector<double> out(queries.size());
+    // Queries along a Morton curve: consecutive ones share tree nodes (cache) and each starts
+    // from the previous answer, a tight first bound. Only the visiting order changes.
+    const std::vector<uint32_t> own =
+        queries_tree ? std::vector<uint32_t>() : morton_order(queries);
+    const std::vector<uint32_t>& order = queries_tree ? queries_tree->curve_order() : own;
     auto work = [&](size_t begin, size_t end) {
-        for (size_t i = begin; i < end; ++i) {
-            const size_t j = target.nearest(queries[i]);
+        size_t j = begin < end ? target.nearest(queries[order[begin]]) : 0;
+        for (size_t k = begin; k < end; ++k) {
+            const uint32_t i = order[k];
+            j = target.nearest_from(queries[i], j);
             out[i] = (queries[i].cast<double>() - target.point(j).cast<double>()).norm();
         }
     };

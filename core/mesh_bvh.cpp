@@ -81,6 +81,8 @@ MeshBvh::MeshBvh(const Mesh& mesh) : mesh_(mesh) {
         tri_.push_back({mesh.vertices[t[0]].cast<double>(), mesh.vertices[t[1]].cast<double>(),
                         mesh.vertices[t[2]].cast<double>()});
         centroid_.push_back((tri_.back()[0] + tri_.back()[1] + tri_.back()[2]) / 3.0);
+        const auto& v = tri_.back();
+        degenerate_.push_back((v[1] - v[0]).cross(v[2] - v[0]).squaredNorm() == 0.0);
     }
     order_.resize(tri_.size());
     for (size_t i = 0; i < order_.size(); ++i) order_[i] = static_cast<int32_t>(i);
@@ -131,7 +133,13 @@ SurfacePoint MeshBvh::closest(const Vec3d& q) const {
                 const Vec3d c =
                     closest_point_on_triangle(q, tri_[t][0], tri_[t][1], tri_[t][2], &bary);
                 const double sq = (c - q).squaredNorm();
-                if (sq < best_sq || (sq == best_sq && t < best.triangle)) {
+                // Ties (a shared edge or vertex): prefer a face with an area, so the normal at
+                // the closest point is defined; then the lower index.
+                const bool better =
+                    sq < best_sq || (sq == best_sq && (degenerate_[best.triangle] != degenerate_[t]
+                                                           ? !degenerate_[t]
+                                                           : t < best.triangle));
+                if (better) {
                     best_sq = sq, best.point = c, best.triangle = t, best.bary = bary;
                 }
             }

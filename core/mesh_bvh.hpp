@@ -42,6 +42,7 @@ private:
     const Mesh& mesh_;
     std::vector<std::array<Vec3d, 3>> tri_;
     std::vector<Vec3d> centroid_;
+    std::vector<char> degenerate_;  // zero-area triangles
     std::vector<int32_t> order_;
     std::vector<Node> nodes_;
 };

@@ -29,8 +29,8 @@ std::shared_ptr<const TwoWayDistances> two_way_distances(const MetricInput& in,
     return cached(in, &MetricCache::distances, [&] {
         auto d = std::make_shared<TwoWayDistances>();
         const KdTree g_tree(in.gt->points), p_tree(in.pred->points);
-        d->p_to_g = nn_distances(in.pred->points, g_tree, in.threads);
-        d->g_to_p = nn_distances(in.gt->points, p_tree, in.threads);
+        d->p_to_g = nn_distances(in.pred->points, g_tree, in.threads, &p_tree);
+        d->g_to_p = nn_distances(in.gt->points, p_tree, in.threads, &g_tree);
         return std::shared_ptr<const TwoWayDistances>(d);
     });
 }

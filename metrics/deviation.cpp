@@ -33,7 +33,12 @@ std::map<std::string, double> deviation(const MetricInput& in, const Params&) {
     return summary(in, "deviation", d);
 }
 
-double angle_deg(const Vec3d& a, const Vec3d& b) {
+double angle_deg(const Vec3d& a, const Vec3d& b, size_t i) {
+    if (a.norm() == 0)
+        throw Error("normal_err: output point " + std::to_string(i) + " has a zero normal");
+    if (b.norm() == 0)
+        throw Error("normal_err: the true normal at output point " + std::to_string(i) +
+                    " is undefined (its closest face has no area)");
     const double c = std::fabs(a.dot(b)) / (a.norm() * b.norm());
     return std::acos(std::min(1.0, c)) * 180.0 / M_PI;  // unsigned: min(theta, 180 - theta)
 }
@@ -48,15 +53,15 @@ std::map<std::string, double> normal_error(const MetricInput& in, const Params&)
         const auto on_mesh = pred_on_mesh(in, "normal_err");
         for (size_t i = 0; i < on_mesh->size(); ++i)
             err.push_back(angle_deg(in.pred->normals[i].cast<double>(),
-                                    bvh->triangle_normal((*on_mesh)[i].triangle)));
+                                    bvh->triangle_normal((*on_mesh)[i].triangle), i));
     } else {
         if (!in.gt || in.gt->empty() || !in.gt->has_normals())
             throw Error("normal_err: needs a mesh or ground-truth points with normals");
         const KdTree tree(in.gt->points);
         for (size_t i = 0; i < in.pred->size(); ++i)
-            err.push_back(
-                angle_deg(in.pred->normals[i].cast<double>(),
-                          in.gt->normals[tree.nearest(in.pred->points[i])].cast<double>()));
+            err.push_back(angle_deg(in.pred->normals[i].cast<double>(),
+                                    in.gt->normals[tree.nearest(in.pred->points[i])].cast<double>(),
+                                    i));
     }
     const auto stats = moment_stats(err);
     add_pool_stats(in, "normal_err_mean_deg", stats);
@@ -73,7 +78,10 @@ std::map<std::string, double> normal_error(const MetricInput& in, const Params&)
 
 double pool_rms(const std::vector<std::map<std::string, double>>& runs) {
     double n = 0, sumsq = 0;
-    for (const auto& r : runs) n += r.at("n"), sumsq += r.at("sumsq");
+    for (const auto& r : runs) {
+        auto in = r.find("n"), sq = r.find("sumsq");
+        if (in != r.end() && sq != r.end()) n += in->second, sumsq += sq->second;
+    }
     return n > 0 ? std::sqrt(sumsq / n) : std::nan("");
 }
 
