@@ -6,21 +6,12 @@
 #include <omp.h>
 #include <open3d/geometry/PointCloud.h>
 
-#include "datasets/catalogue.hpp"
-#include "datasets/sampling.hpp"
+#include "benchmarks/bench_util.hpp"
 #include "metrics/cache.hpp"
 
 namespace {
 
-const pcb::Cloud& sample(size_t n, uint64_t seed) {
-    static std::map<std::pair<size_t, uint64_t>, pcb::Cloud> cache;
-    auto& c = cache[{n, seed}];
-    if (c.empty()) {
-        std::mt19937_64 rng(seed);
-        c = pcb::sample_surface_uniform(*pcb::catalogue_mesh("bunny00"), n, rng, false);
-    }
-    return c;
-}
+using pcb::bench::sample;
 
 template <class V>
 std::pair<double, double> chamfer_fscore(const V& p_to_g, const V& g_to_p, double tau) {

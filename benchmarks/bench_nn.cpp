@@ -7,22 +7,13 @@
 #include <open3d/geometry/PointCloud.h>
 #include <pcl/kdtree/kdtree_flann.h>
 
+#include "benchmarks/bench_util.hpp"
 #include "core/convert_pcl.hpp"
 #include "core/knn.hpp"
-#include "datasets/catalogue.hpp"
-#include "datasets/sampling.hpp"
 
 namespace {
 
-const pcb::Cloud& sample(size_t n, uint64_t seed) {
-    static std::map<std::pair<size_t, uint64_t>, pcb::Cloud> cache;
-    auto& c = cache[{n, seed}];
-    if (c.empty()) {
-        std::mt19937_64 rng(seed);
-        c = pcb::sample_surface_uniform(*pcb::catalogue_mesh("bunny00"), n, rng, false);
-    }
-    return c;
-}
+using pcb::bench::sample;
 
 void BM_NnDistances_Ours(benchmark::State& state) {
     const auto n = static_cast<size_t>(state.range(0));

@@ -4,6 +4,7 @@
 #include <tuple>
 
 #include "tests/io_test_util.hpp"
+#include "tests/metric_test_util.hpp"
 
 namespace pcb::iotest {
 namespace {
@@ -266,9 +267,7 @@ TEST_F(IoPcd, EmptyCloudRoundTrip) {
 
 // --- Published peer data (shared/data/peers next to the repository) ---
 
-std::string peer(const std::string& name) {
-    return std::string(PCB_SOURCE_DIR) + "/../shared/data/peers/" + name;
-}
+using test::peer;
 
 TEST(IoPeerData, PuganFandiskOff) {
     const std::string p = peer("pugan_fandisk.off");

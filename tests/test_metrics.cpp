@@ -4,32 +4,19 @@
 
 #include <algorithm>
 #include <cmath>
-#include <filesystem>
 
 #include "core/error.hpp"
 #include "core/io.hpp"
-#include "core/random.hpp"
 #include "core/registry.hpp"
+#include "tests/metric_test_util.hpp"
 
 namespace pcb {
 namespace {
 
-std::map<std::string, double> eval(const std::string& metric, const Cloud& pred, const Cloud& gt) {
-    const MetricInfo* m = Registry::get().metric(metric);
-    if (!m) throw Error("metric not registered: " + metric);
-    MetricInput in;
-    in.pred = &pred;
-    in.gt = &gt;
-    in.threads = 2;
-    return m->compute(in, resolve_params(m->params, json::object(), "test"));
-}
+using namespace test;  // tests/metric_test_util.hpp
 
-Cloud random_cloud(size_t n, uint64_t seed) {
-    std::mt19937_64 rng(seed);
-    Cloud c;
-    for (size_t i = 0; i < n; ++i)
-        c.points.emplace_back(uniform01(rng), uniform01(rng), uniform01(rng));
-    return c;
+Values eval(const std::string& metric, const Cloud& pred, const Cloud& gt) {
+    return compute(metric, input(&pred, &gt));
 }
 
 double brute_d(const Vec3f& p, const Cloud& s) {
@@ -63,12 +50,6 @@ TEST(Metrics, EmptyInputsAreErrors) {
     Cloud p = random_cloud(10, 3), empty;
     EXPECT_THROW(eval("chamfer_l1_avg", empty, p), Error);
     EXPECT_THROW(eval("hausdorff", p, empty), Error);
-}
-
-std::string peer(const std::string& name) {
-    const std::string path = std::string(PCB_SOURCE_DIR) + "/../shared/data/peers/" + name;
-    if (!std::filesystem::exists(path)) throw Error("golden file missing: " + path);
-    return path;
 }
 
 TEST(Metrics, GoldenArgcnFandisk) {

@@ -12,57 +12,12 @@
 #include "core/error.hpp"
 #include "core/random.hpp"
 #include "core/registry.hpp"
+#include "tests/metric_test_util.hpp"
 
 namespace pcb {
 namespace {
 
-using Values = std::map<std::string, double>;
-
-Values compute(const std::string& metric, const MetricInput& in,
-               const json& given = json::object()) {
-    const MetricInfo* m = Registry::get().metric(metric);
-    if (!m) throw Error("metric not registered: " + metric);
-    return m->compute(in, resolve_params(m->params, given, "test"));
-}
-
-MetricInput input(const Cloud* pred, const Cloud* gt, const Mesh* mesh = nullptr) {
-    MetricInput in;
-    in.pred = pred, in.gt = gt, in.mesh = mesh, in.threads = 2;
-    return in;
-}
-
-// The named value; a failure (listing what was reported) when it is missing or unregistered.
-double at(const Values& v, const std::string& name) {
-    EXPECT_NE(Registry::get().output_for(name), nullptr) << name << " has no registered output";
-    const auto it = v.find(name);
-    if (it == v.end()) {
-        std::string got;
-        for (const auto& kv : v) got += " " + kv.first;
-        ADD_FAILURE() << "no value " << name << "; reported:" << got;
-        return std::numeric_limits<double>::quiet_NaN();
-    }
-    return it->second;
-}
-
-Cloud random_cloud(size_t n, uint64_t seed, double scale = 1) {
-    std::mt19937_64 rng(seed);
-    Cloud c;
-    for (size_t i = 0; i < n; ++i)
-        c.points.emplace_back(scale * uniform01(rng), scale * uniform01(rng),
-                              scale * uniform01(rng));
-    return c;
-}
-
-std::vector<double> brute_nn(const Cloud& from, const Cloud& to) {
-    std::vector<double> d;
-    for (const auto& p : from.points) {
-        double best = std::numeric_limits<double>::infinity();
-        for (const auto& q : to.points)
-            best = std::min(best, (p.cast<double>() - q.cast<double>()).norm());
-        d.push_back(best);
-    }
-    return d;
-}
+using namespace test;  // tests/metric_test_util.hpp
 
 double mean(const std::vector<double>& v) {
     double s = 0;

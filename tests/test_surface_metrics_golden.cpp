@@ -3,50 +3,15 @@
 // registry: exact twin (tests/hungarian.hpp), size mismatch, seeded resampling.
 #include <gtest/gtest.h>
 
-#include <filesystem>
-#include <limits>
-
 #include "core/error.hpp"
 #include "core/io.hpp"
-#include "core/random.hpp"
-#include "core/registry.hpp"
 #include "tests/hungarian.hpp"
+#include "tests/metric_test_util.hpp"
 
 namespace pcb {
 namespace {
 
-using Values = std::map<std::string, double>;
-
-Values compute(const std::string& metric, const MetricInput& in,
-               const json& given = json::object()) {
-    const MetricInfo* m = Registry::get().metric(metric);
-    if (!m) throw Error("metric not registered: " + metric);
-    return m->compute(in, resolve_params(m->params, given, "test"));
-}
-
-MetricInput input(const Cloud* pred, const Cloud* gt, const Mesh* mesh = nullptr) {
-    MetricInput in;
-    in.pred = pred, in.gt = gt, in.mesh = mesh, in.threads = 2;
-    return in;
-}
-
-double at(const Values& v, const std::string& name) {
-    EXPECT_NE(Registry::get().output_for(name), nullptr) << name << " has no registered output";
-    const auto it = v.find(name);
-    if (it == v.end()) {
-        std::string got;
-        for (const auto& kv : v) got += " " + kv.first;
-        ADD_FAILURE() << "no value " << name << "; reported:" << got;
-        return std::numeric_limits<double>::quiet_NaN();
-    }
-    return it->second;
-}
-
-std::string peer(const std::string& name) {
-    const std::string path = std::string(PCB_SOURCE_DIR) + "/../shared/data/peers/" + name;
-    if (!std::filesystem::exists(path)) throw Error("golden file missing: " + path);
-    return path;
-}
+using namespace test;  // tests/metric_test_util.hpp
 
 void expect_rel(double got, double want, double rel, const std::string& what) {
     EXPECT_NEAR(got, want, std::fabs(want) * rel) << what;
@@ -105,14 +70,6 @@ TEST(SurfaceMetricsGolden, ArgcnFandiskEmdExact) {
     EXPECT_GE(emd, exact - 1e-12);            // no bijection beats the optimum
     EXPECT_LE(emd, exact + gap + 1e-12);      // the certified bound holds
     EXPECT_NEAR(emd, golden, gap + 1e-6 * golden);
-}
-
-Cloud random_cloud(size_t n, uint64_t seed) {
-    std::mt19937_64 rng(seed);
-    Cloud c;
-    for (size_t i = 0; i < n; ++i)
-        c.points.emplace_back(uniform01(rng), uniform01(rng), uniform01(rng));
-    return c;
 }
 
 TEST(SurfaceMetricsEmd, EqualSizesMatchHungarian) {

@@ -11,55 +11,13 @@
 #include "core/random.hpp"
 #include "core/registry.hpp"
 #include "metrics/cache.hpp"
+#include "tests/metric_test_util.hpp"
 
 namespace pcb {
 namespace {
 
-using Values = std::map<std::string, double>;
+using namespace test;  // tests/metric_test_util.hpp
 using Stats = std::map<std::string, std::map<std::string, double>>;
-
-Values compute(const std::string& metric, const MetricInput& in,
-               const json& given = json::object()) {
-    const MetricInfo* m = Registry::get().metric(metric);
-    if (!m) throw Error("metric not registered: " + metric);
-    return m->compute(in, resolve_params(m->params, given, "test"));
-}
-
-MetricInput input(const Cloud* pred, const Cloud* gt, const Mesh* mesh = nullptr) {
-    MetricInput in;
-    in.pred = pred, in.gt = gt, in.mesh = mesh, in.threads = 2;
-    return in;
-}
-
-double at(const Values& v, const std::string& name) {
-    EXPECT_NE(Registry::get().output_for(name), nullptr) << name << " has no registered output";
-    const auto it = v.find(name);
-    if (it == v.end()) {
-        ADD_FAILURE() << "no value " << name;
-        return std::numeric_limits<double>::quiet_NaN();
-    }
-    return it->second;
-}
-
-Cloud random_cloud(size_t n, uint64_t seed, double scale = 1, double shift = 0) {
-    std::mt19937_64 rng(seed);
-    Cloud c;
-    for (size_t i = 0; i < n; ++i)
-        c.points.emplace_back(shift + scale * uniform01(rng), shift + scale * uniform01(rng),
-                              shift + scale * uniform01(rng));
-    return c;
-}
-
-std::vector<double> brute_nn(const Cloud& from, const Cloud& to) {
-    std::vector<double> d;
-    for (const auto& p : from.points) {
-        double best = std::numeric_limits<double>::infinity();
-        for (const auto& q : to.points)
-            best = std::min(best, (p.cast<double>() - q.cast<double>()).norm());
-        d.push_back(best);
-    }
-    return d;
-}
 
 // Distance from p to triangle (a, b, c): plane projection when inside, else the best edge.
 double seg_dist(const Vec3d& p, const Vec3d& a, const Vec3d& b) {

@@ -1,0 +1,85 @@
+// Helpers shared by the metric tests (tests/test_metrics.cpp, tests/test_surface_metrics*.cpp)
+// and the peer-data lookup of tests/test_io.cpp: calling a registered metric, reading one of its
+// values, seeded random clouds, brute-force nearest-neighbour distances and the published peer
+// files under ../shared/data/peers. Header-only.
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdint>
+#include <filesystem>
+#include <limits>
+#include <map>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "core/error.hpp"
+#include "core/random.hpp"
+#include "core/registry.hpp"
+
+namespace pcb::test {
+
+using Values = std::map<std::string, double>;
+
+/// Runs the registered metric `metric` on `in` with the parameters `given` (defaults for the rest).
+inline Values compute(const std::string& metric, const MetricInput& in,
+                      const json& given = json::object()) {
+    const MetricInfo* m = Registry::get().metric(metric);
+    if (!m) throw Error("metric not registered: " + metric);
+    return m->compute(in, resolve_params(m->params, given, "test"));
+}
+
+/// A metric input over `pred`, `gt` and optionally `mesh`, on two threads.
+inline MetricInput input(const Cloud* pred, const Cloud* gt, const Mesh* mesh = nullptr) {
+    MetricInput in;
+    in.pred = pred, in.gt = gt, in.mesh = mesh, in.threads = 2;
+    return in;
+}
+
+/// The named value; a failure (listing what was reported) when it is missing or unregistered.
+inline double at(const Values& v, const std::string& name) {
+    EXPECT_NE(Registry::get().output_for(name), nullptr) << name << " has no registered output";
+    const auto it = v.find(name);
+    if (it == v.end()) {
+        std::string got;
+        for (const auto& kv : v) got += " " + kv.first;
+        ADD_FAILURE() << "no value " << name << "; reported:" << got;
+        return std::numeric_limits<double>::quiet_NaN();
+    }
+    return it->second;
+}
+
+/// `n` points uniform in the cube [shift, shift + scale)^3, seeded.
+inline Cloud random_cloud(size_t n, uint64_t seed, double scale = 1, double shift = 0) {
+    std::mt19937_64 rng(seed);
+    Cloud c;
+    for (size_t i = 0; i < n; ++i)
+        c.points.emplace_back(shift + scale * uniform01(rng), shift + scale * uniform01(rng),
+                              shift + scale * uniform01(rng));
+    return c;
+}
+
+/// For every point of `from`, the distance (in double) to its nearest point of `to`, by brute
+/// force.
+inline std::vector<double> brute_nn(const Cloud& from, const Cloud& to) {
+    std::vector<double> d;
+    for (const auto& p : from.points) {
+        double best = std::numeric_limits<double>::infinity();
+        for (const auto& q : to.points)
+            best = std::min(best, (p.cast<double>() - q.cast<double>()).norm());
+        d.push_back(best);
+    }
+    return d;
+}
+
+/// The path of a published peer file (../shared/data/peers/README.md next to the repository);
+/// throws pcb::Error naming the path when it is missing, so a test fails rather than skips.
+inline std::string peer(const std::string& name) {
+    const std::string path = std::string(PCB_SOURCE_DIR) + "/../shared/data/peers/" + name;
+    if (!std::filesystem::exists(path)) throw Error("peer data file missing: " + path);
+    return path;
+}
+
+}  // namespace pcb::test
