@@ -5,7 +5,9 @@
 //      on the centre's connected component of the mesh (other components are unreachable);
 //   4. density_i = n_i / (N p); NUC = population std of density_i over the disks (pooled over the
 //      disks of every shape of a table cell with the `pooled` aggregate).
+#include <array>
 #include <cmath>
+#include <map>
 #include <numeric>
 
 #include "core/error.hpp"
@@ -18,8 +20,17 @@
 namespace pcb {
 namespace {
 
-// Connected component of every triangle (triangles sharing a vertex index are connected).
+// Connected component of every triangle: triangles sharing a vertex are connected, where
+// vertices at the same position count as one (meshes written one vertex per face, seams).
 std::vector<int32_t> triangle_components(const Mesh& mesh) {
+    std::map<std::array<float, 3>, int32_t> welded;
+    std::vector<int32_t> canonical(mesh.vertices.size());
+    for (size_t i = 0; i < mesh.vertices.size(); ++i) {
+        const auto& v = mesh.vertices[i];
+        canonical[i] = welded.emplace(std::array<float, 3>{v.x(), v.y(), v.z()},
+                                      static_cast<int32_t>(i))
+                           .first->second;
+    }
     std::vector<int32_t> parent(mesh.vertices.size());
     std::iota(parent.begin(), parent.end(), 0);
     auto find = [&](int32_t x) {
@@ -27,13 +38,13 @@ std::vector<int32_t> triangle_components(const Mesh& mesh) {
         return x;
     };
     for (const auto& t : mesh.triangles) {
-        const int32_t a = find(t[0]);
-        parent[find(t[1])] = a;
-        parent[find(t[2])] = a;
+        const int32_t a = find(canonical[t[0]]);
+        parent[find(canonical[t[1]])] = a;
+        parent[find(canonical[t[2]])] = a;
     }
     std::vector<int32_t> out;
     out.reserve(mesh.triangles.size());
-    for (const auto& t : mesh.triangles) out.push_back(find(t[0]));
+    for (const auto& t : mesh.triangles) out.push_back(find(canonical[t[0]]));
     return out;
 }
 
