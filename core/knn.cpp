@@ -49,15 +49,7 @@ std::vector<uint32_t> morton_order(const std::vector<Vec3f>& pts) {
                         spread_bits(static_cast<uint64_t>(q.z())) << 2,
                     static_cast<uint32_t>(i)};
     }
-    // LSD radix sort on the 63-bit keys, 16 bits a pass (stable, so ties keep index order).
-    std::vector<std::pair<uint64_t, uint32_t>> tmp(keyed.size());
-    for (int shift = 0; shift < 64; shift += 16) {
-        std::vector<size_t> count(65537, 0);
-        for (const auto& k : keyed) ++count[((k.first >> shift) & 0xffff) + 1];
-        for (size_t b = 1; b < count.size(); ++b) count[b] += count[b - 1];
-        for (const auto& k : keyed) tmp[count[(k.first >> shift) & 0xffff]++] = k;
-        keyed.swap(tmp);
-    }
+    std::sort(keyed.begin(), keyed.end());  // (a 16-bit LSD radix sort was 3x slower: cache misses)
     std::vector<uint32_t> order(pts.size());
     for (size_t i = 0; i < pts.size(); ++i) order[i] = keyed[i].second;
     return order;
