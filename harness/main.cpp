@@ -94,7 +94,11 @@ int main(int argc, char** argv) {
     dataset->add_option("--export", dir, "folder to write <item>/input.ply, gt.ply, mesh.ply")
         ->required();
 
-    CLI11_PARSE(app, argc, argv);
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+        return app.exit(e) == 0 ? 0 : 1;  // --help: 0; a usage error (message printed): 1
+    }
     try {
         if (*list) return pcb::cli::list(what);
         if (*plan) return pcb::cli::plan(manifest, as_json);

@@ -48,7 +48,7 @@ protected:
         }
     }
     // Runs eval; expects a failure whose stderr names every part, and nothing on stdout.
-    // Errors exit 1 (main.cpp); a command-line check (CLI11, e.g. a missing file) exits 105.
+    // Errors exit 1 (main.cpp), command-line errors (CLI11 checks, e.g. a missing file) too.
     static void fails(const std::vector<std::string>& args, const std::vector<std::string>& parts,
                       int status = 1) {
         const CommandResult r = cli(args);
@@ -266,7 +266,7 @@ TEST_F(EvalCli, MissingInputsGiveClearErrors) {
     fails({"emd", "--pred", p, "--gt", g}, {"emd", "resample"});
     const std::string no_faces = write_file("nofaces.off", "OFF\n3 0 0\n0 0 0\n1 0 0\n0 1 0\n");
     fails({"deviation", "--pred", p, "--mesh", no_faces}, {no_faces, "no faces"});
-    fails({"transform_error", "--t-est", path("missing.txt"), "--t-gt", I}, {"missing.txt"}, 105);
+    fails({"transform_error", "--t-est", path("missing.txt"), "--t-gt", I}, {"missing.txt"}, 1);
 }
 
 // ---------------------------------------------------------------------------------------------
