@@ -27,6 +27,8 @@ find_package(Threads REQUIRED)
 find_package(MPI QUIET COMPONENTS C)
 find_package(PCL 1.13 REQUIRED COMPONENTS common io filters)
 find_package(Open3D REQUIRED)
+# CGAL is header-only, but its exact number types call libgmp (libgmp-dev comes with libcgal-dev).
+find_library(GMP_LIBRARY gmp REQUIRED)
 
 set(PCB_WARNINGS -Wall -Wextra)
 if(PCB_SANITIZE)
@@ -58,7 +60,7 @@ target_compile_definitions(pcb_objects PUBLIC ${PCL_DEFINITIONS})
 target_compile_options(pcb_objects PRIVATE ${PCB_WARNINGS})
 target_link_libraries(pcb_objects PUBLIC
   Eigen3::Eigen nlohmann_json::nlohmann_json CLI11::CLI11 nanoflann::nanoflann Threads::Threads
-  ${PCL_LIBRARIES} Open3D::Open3D)
+  ${PCL_LIBRARIES} Open3D::Open3D ${GMP_LIBRARY})
 
 add_executable(pcbench harness/main.cpp)
 target_compile_options(pcbench PRIVATE ${PCB_WARNINGS})

@@ -10,3 +10,6 @@ target_link_libraries(bench_emd PRIVATE pcb_objects benchmark::benchmark)
 find_package(OpenMP REQUIRED)
 add_executable(bench_chamfer bench_chamfer.cpp)
 target_link_libraries(bench_chamfer PRIVATE pcb_objects benchmark::benchmark OpenMP::OpenMP_CXX)
+
+add_executable(bench_nuc bench_nuc.cpp)
+target_link_libraries(bench_nuc PRIVATE pcb_objects benchmark::benchmark)

@@ -83,7 +83,11 @@ struct KdTree::Impl {
           rank(pts.size()),
           sorted(pts.size()),
           adaptor{sorted},
-          tree(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(kLeafSize)) {
+          // nanoflann 1.4 builds in its constructor unless told not to: `sorted` is not filled
+          // yet at that point, so skip it and build once below.
+          tree(3, adaptor,
+               nanoflann::KDTreeSingleIndexAdaptorParams(
+                   kLeafSize, nanoflann::KDTreeSingleIndexAdaptorFlags::SkipInitialBuildIndex)) {
         for (size_t i = 0; i < pts.size(); ++i) {
             sorted[i] = pts[perm[i]];
             rank[perm[i]] = static_cast<uint32_t>(i);
