@@ -27,9 +27,9 @@ std::vector<int32_t> triangle_components(const Mesh& mesh) {
     std::vector<int32_t> canonical(mesh.vertices.size());
     for (size_t i = 0; i < mesh.vertices.size(); ++i) {
         const auto& v = mesh.vertices[i];
-        canonical[i] = welded.emplace(std::array<float, 3>{v.x(), v.y(), v.z()},
-                                      static_cast<int32_t>(i))
-                           .first->second;
+        canonical[i] =
+            welded.emplace(std::array<float, 3>{v.x(), v.y(), v.z()}, static_cast<int32_t>(i))
+                .first->second;
     }
     std::vector<int32_t> parent(mesh.vertices.size());
     std::iota(parent.begin(), parent.end(), 0);
