@@ -12,7 +12,11 @@ std::vector<ojson> plan_records(const Plan& plan, const std::map<std::string, oj
     for (const auto& run : plan.runs) {
         auto it = stored.find(run.run_id);
         if (it != stored.end()) {
-            out.push_back(it->second);
+            // Labels and order are not part of the run id: take them from the current plan.
+            ojson r = it->second;
+            r["axes"] = run.axes;
+            r["index"] = run.index;
+            out.push_back(std::move(r));
             continue;
         }
         ojson stub;

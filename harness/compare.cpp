@@ -71,8 +71,23 @@ ojson make_baseline(const Plan& plan, const std::vector<ojson>& records) {
     return b;
 }
 
+namespace {
+CompareResult compare_checked(const std::vector<ojson>& records, const ojson& baseline,
+                              const std::string& baseline_file);
+}  // namespace
+
 CompareResult compare_to_baseline(const std::vector<ojson>& records, const ojson& baseline,
                                   const std::string& baseline_file) {
+    try {
+        return compare_checked(records, baseline, baseline_file);
+    } catch (const ojson::exception& e) {  // a field of the wrong type in a hand-edited baseline
+        throw Error(baseline_file + ": malformed baseline: " + e.what());
+    }
+}
+
+namespace {
+CompareResult compare_checked(const std::vector<ojson>& records, const ojson& baseline,
+                              const std::string& baseline_file) {
     const bool is_baseline = baseline.is_object() && baseline.contains("schema") &&
                              baseline["schema"].is_string() &&
                              baseline["schema"].get<std::string>() == kBaselineSchema &&
@@ -145,5 +160,7 @@ CompareResult compare_to_baseline(const std::vector<ojson>& records, const ojson
     res.markdown = md.str();
     return res;
 }
+
+}  // namespace
 
 }  // namespace pcb

@@ -193,14 +193,19 @@ RunSummary run_plan(const Plan& plan, const RunOptions& opt) {
             const auto t0 = Clock::now();
             ojson record = execute_with(plan, run, opt.threads, &cache);
             cache.release(run);
-            const bool ok = record["status"] == "ok";
-            write_record(opt.out_dir, record);
+            bool ok = record["status"] == "ok";
+            std::string error = ok ? "" : record["error"].get<std::string>();
+            try {
+                write_record(opt.out_dir, record);
+            } catch (const std::exception& e) {  // e.g. disk full: this run is lost, not the sweep
+                ok = false;
+                error = std::string("cannot store the record: ") + e.what();
+            }
             {
                 std::lock_guard<std::mutex> lock(count_mutex);
                 ok ? ++summary.ok : ++summary.failed;
             }
-            progress.report(run, ok, seconds_since(t0),
-                            ok ? "" : record["error"].get<std::string>());
+            progress.report(run, ok, seconds_since(t0), error);
         }
     };
     const int jobs =

@@ -81,6 +81,13 @@ TableSpec read_table(const Plan& plan, const ojson& t, const std::string& file,
     check_keys(t, {"title", "rows", "cols", "value", "aggregate", "split", "digits"}, file, p);
     TableSpec s;
     s.title = get_string(t, "title", file, p, true);
+    // Braces name axes (filled per split); check them now, not after the sweep.
+    for (size_t open = s.title.find('{'); open != std::string::npos;
+         open = s.title.find('{', open + 1)) {
+        const size_t close = s.title.find('}', open);
+        if (close == std::string::npos) fail(file, p + "/title", "unclosed '{'");
+        check_axis(plan, s.title.substr(open + 1, close - open - 1), file, p + "/title");
+    }
     if (!t.contains("rows"))
         fail(file, p + "/rows", "missing; expected an axis name or list of them");
     s.rows = get_axes(plan, t, "rows", file, p);
@@ -146,9 +153,16 @@ bool plan_reports(const Plan& plan, const std::string& value_name) {
             plan.stage_names.end())
             return false;
     }
+    // "fscore@0.05" needs a plan metric reporting that output whose parameters give "@0.05".
+    const size_t at = value_name.find('@');
+    const std::string suffix = at == std::string::npos ? "" : value_name.substr(at + 1);
     for (const auto& m : plan.metrics)
-        for (const auto& o : m.info->outputs)
-            if (&o == out) return true;
+        for (const auto& o : m.info->outputs) {
+            if (&o != out) continue;
+            if (suffix.empty()) return true;
+            for (const auto& [k, v] : m.params.values().items())
+                if ((v.is_string() ? v.get<std::string>() : v.dump()) == suffix) return true;
+        }
     return false;
 }
 

@@ -217,7 +217,8 @@ std::string write_tables(const std::string& out_dir, const std::vector<Table>& t
     std::map<std::string, int> used;
     for (const auto& t : tables) {
         std::string stem = t.file_stem;
-        if (int n = used[stem]++; n > 0) stem += "_" + std::to_string(n + 1);
+        for (int n = 2; used.count(stem); ++n) stem = t.file_stem + "_" + std::to_string(n);
+        used[stem] = 1;
         const fs::path base = fs::path(out_dir) / "tables" / stem;
         const std::string md = render_markdown(t);
         all += md + "\n";
