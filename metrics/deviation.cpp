@@ -14,13 +14,11 @@ namespace {
 std::map<std::string, double> summary(const MetricInput& in, const std::string& prefix,
                                       const std::vector<double>& d) {
     const auto stats = moment_stats(d);
-    const double n = stats.at("n"), mean = stats.at("sum") / n;
-    double ss = 0;  // two-pass: sumsq/n - mean^2 loses digits when std << mean
-    for (double x : d) ss += (x - mean) * (x - mean);
+    const double mean = stats.at("sum") / stats.at("n");
     add_pool_stats(in, prefix + "_mean", stats);
     add_pool_stats(in, prefix + "_std", stats);
     return {{prefix + "_mean", mean},
-            {prefix + "_std", std::sqrt(ss / n)},
+            {prefix + "_std", population_std(d)},
             {prefix + "_max", *std::max_element(d.begin(), d.end())}};
 }
 

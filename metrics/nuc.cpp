@@ -72,13 +72,9 @@ std::map<std::string, double> nuc(const MetricInput& in, const Params& params) {
             n += component[(*on_mesh)[j].triangle] == comp;
         density[i] = static_cast<double>(n) / expected;
     }
-    const auto stats = moment_stats(density);
-    const double mean = stats.at("sum") / stats.at("n");
-    double ss = 0;
-    for (double d : density) ss += (d - mean) * (d - mean);
     const std::string name = "nuc@" + json(p).dump();
-    add_pool_stats(in, name, stats);
-    return {{name, std::sqrt(ss / static_cast<double>(disks))}};
+    add_pool_stats(in, name, moment_stats(density));
+    return {{name, population_std(density)}};
 }
 
 const bool registered = Registry::get().add(MetricInfo{

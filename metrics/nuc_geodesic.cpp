@@ -388,13 +388,9 @@ std::map<std::string, double> nuc_geodesic(const MetricInput& in, const Params& 
         for (size_t t = 0; t < threads; ++t) pool.emplace_back(work, t);
         for (auto& t : pool) t.join();
     }
-    const auto stats = moment_stats(density);
-    const double mean = stats.at("sum") / stats.at("n");
-    double ss = 0;
-    for (double d : density) ss += (d - mean) * (d - mean);
     const std::string name = "nuc_geodesic@" + json(p).dump();
-    add_pool_stats(in, name, stats);
-    return {{name, std::sqrt(ss / static_cast<double>(disks))}};
+    add_pool_stats(in, name, moment_stats(density));
+    return {{name, population_std(density)}};
 }
 
 const bool registered = Registry::get().add(MetricInfo{

@@ -49,6 +49,16 @@ PoolFn pool_ratio(std::string num, std::string den) {
     };
 }
 
+double population_std(const std::vector<double>& v) {
+    if (v.empty()) return kNan;
+    double mean = 0;
+    for (double x : v) mean += x;
+    mean /= static_cast<double>(v.size());
+    double ss = 0;
+    for (double x : v) ss += (x - mean) * (x - mean);
+    return std::sqrt(ss / static_cast<double>(v.size()));
+}
+
 std::map<std::string, double> moment_stats(const std::vector<double>& v) {
     double sum = 0, sumsq = 0;
     for (double x : v) sum += x, sumsq += x * x;

@@ -17,6 +17,9 @@ double pool_fscore(const std::vector<std::map<std::string, double>>& runs);
 /// Ratio of two pooled sums: sum(num) / sum(den) for the named stats.
 PoolFn pool_ratio(std::string num, std::string den);
 
+/// Population std of v (two passes: sumsq/n - mean^2 loses digits when std << mean).
+double population_std(const std::vector<double>& v);
+
 /// Stats of a sample for pool_mean / pool_std.
 std::map<std::string, double> moment_stats(const std::vector<double>& v);
 
