@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <limits>
 #include <map>
+#include <memory>
 #include <random>
 #include <string>
 #include <vector>
@@ -80,6 +81,37 @@ inline std::string peer(const std::string& name) {
     const std::string path = std::string(PCB_SOURCE_DIR) + "/../shared/data/peers/" + name;
     if (!std::filesystem::exists(path)) throw Error("peer data file missing: " + path);
     return path;
+}
+
+/// A disk-metric run ("nuc", "nuc_geodesic"): its value and the pool statistics it recorded.
+struct DiskMetricRun {
+    double value = std::numeric_limits<double>::quiet_NaN();
+    std::map<std::string, double> stats;
+};
+
+/// Runs `metric` with p and disks; it must report exactly one value, named `name` (default
+/// "<metric>@<p>"), and pool statistics under that name.
+inline DiskMetricRun run_disk_metric(const std::string& metric, const Cloud& pred, const Mesh& mesh,
+                                     double p, int disks, uint64_t seed, int threads = 1,
+                                     std::shared_ptr<MetricCache> cache = nullptr,
+                                     std::string name = "") {
+    const MetricInfo* m = Registry::get().metric(metric);
+    if (!m) throw Error(metric + " is not registered");
+    if (name.empty()) name = metric + "@" + json(p).dump();
+    std::map<std::string, std::map<std::string, double>> pool;
+    MetricInput in;
+    in.pred = &pred, in.mesh = &mesh, in.seed = seed, in.threads = threads, in.pool_stats = &pool;
+    in.cache = std::move(cache);
+    const auto v = m->compute(in, resolve_params(m->params, {{"p", p}, {"disks", disks}}, "t"));
+    DiskMetricRun out;
+    EXPECT_EQ(v.size(), 1u);
+    if (v.count(name))
+        out.value = v.at(name);
+    else
+        ADD_FAILURE() << "no value " << name;
+    EXPECT_EQ(pool.count(name), 1u) << "no pool stats under " << name;
+    out.stats = pool[name];
+    return out;
 }
 
 }  // namespace pcb::test

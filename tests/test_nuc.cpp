@@ -13,34 +13,18 @@
 #include "core/registry.hpp"
 #include "datasets/catalogue.hpp"
 #include "datasets/sampling.hpp"
+#include "metric_test_util.hpp"
 
 namespace pcb {
 namespace {
 
 using Stats = std::map<std::string, double>;
-struct NucRun {
-    double value = std::numeric_limits<double>::quiet_NaN();
-    Stats stats;
-};
+using NucRun = test::DiskMetricRun;
 
 // Runs the registered metric; `name` is the value name it must report (e.g. "nuc@0.002").
 NucRun run_nuc(const Cloud& pred, const Mesh& mesh, double p, int disks, uint64_t seed,
                const std::string& name) {
-    const MetricInfo* m = Registry::get().metric("nuc");
-    if (!m) throw Error("nuc is not registered");
-    std::map<std::string, Stats> pool;
-    MetricInput in;
-    in.pred = &pred, in.mesh = &mesh, in.seed = seed, in.threads = 2, in.pool_stats = &pool;
-    const auto v = m->compute(in, resolve_params(m->params, {{"p", p}, {"disks", disks}}, "t"));
-    NucRun out;
-    EXPECT_EQ(v.size(), 1u);
-    if (v.count(name))
-        out.value = v.at(name);
-    else
-        ADD_FAILURE() << "no value " << name;
-    EXPECT_EQ(pool.count(name), 1u) << "no pool stats under " << name;
-    out.stats = pool[name];
-    return out;
+    return test::run_disk_metric("nuc", pred, mesh, p, disks, seed, 2, nullptr, name);
 }
 
 double pop_std(const std::vector<double>& v) {

@@ -16,37 +16,20 @@
 #include "core/registry.hpp"
 #include "datasets/catalogue.hpp"
 #include "datasets/sampling.hpp"
+#include "metric_test_util.hpp"
 #include "metrics/cache.hpp"
 
 namespace pcb {
 namespace {
 
 using Stats = std::map<std::string, double>;
-struct MetricRun {
-    double value = std::numeric_limits<double>::quiet_NaN();
-    Stats stats;
-};
+using MetricRun = test::DiskMetricRun;
 
 // The registered `metric` ("nuc" or "nuc_geodesic") with p and disks; value "<metric>@<p>".
+// A shared cache reuses one projection across runs on the same P and mesh.
 MetricRun run(const std::string& metric, const Cloud& pred, const Mesh& mesh, double p, int disks,
               uint64_t seed, int threads = 1, std::shared_ptr<MetricCache> cache = nullptr) {
-    const MetricInfo* m = Registry::get().metric(metric);
-    if (!m) throw Error(metric + " is not registered");
-    std::map<std::string, Stats> pool;
-    MetricInput in;
-    in.pred = &pred, in.mesh = &mesh, in.seed = seed, in.threads = threads, in.pool_stats = &pool;
-    in.cache = std::move(cache);  // shared by runs on the same P and mesh: one projection
-    const auto v = m->compute(in, resolve_params(m->params, {{"p", p}, {"disks", disks}}, "t"));
-    const std::string name = metric + "@" + json(p).dump();
-    MetricRun out;
-    EXPECT_EQ(v.size(), 1u);
-    if (v.count(name))
-        out.value = v.at(name);
-    else
-        ADD_FAILURE() << "no value " << name;
-    EXPECT_EQ(pool.count(name), 1u) << "no pool stats under " << name;
-    out.stats = pool[name];
-    return out;
+    return test::run_disk_metric(metric, pred, mesh, p, disks, seed, threads, std::move(cache));
 }
 
 // The point count of the single disk of a disks = 1 run.
