@@ -2,7 +2,9 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <random>
+#include <string>
 
 #include "core/types.hpp"
 
@@ -11,6 +13,9 @@ namespace pcb {
 struct Context {
     uint64_t seed = 0;  // derived from the manifest seed and the run id
     int threads = 1;    // threads a stage may use; results must not depend on it
+    /// What a stage wants in its run's record besides the point count ("signals", "edges",
+    /// "clusters"): the runner stores each as counts."<name>.<stage>". Must not depend on threads.
+    std::map<std::string, double> counts = {};
     std::mt19937_64 rng() const { return std::mt19937_64(seed); }
 };
 

@@ -152,9 +152,13 @@ void run_stages_and_metrics(const Plan& plan, const Run& run, const DatasetItem&
         try {
             Context ctx{derive_seed(run.seed, s.stage), threads};
             current = stage->apply(current, ctx);
+            for (const auto& [name, value] : ctx.counts)
+                record["counts"][name + "." + s.stage] = value;
             if (pair) {
                 Context ctx_b{derive_seed(run.seed, s.stage + "/b"), threads};
                 current_b = stage->apply(current_b, ctx_b);
+                for (const auto& [name, value] : ctx_b.counts)
+                    record["counts"][name + "_b." + s.stage] = value;
             }
         } catch (const std::exception& e) {
             throw Error("stage '" + s.stage + "' (" + s.method + "): " + e.what());
