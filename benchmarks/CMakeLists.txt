@@ -22,3 +22,12 @@ target_link_libraries(bench_sampling PRIVATE pcb_objects benchmark::benchmark)
 
 add_executable(bench_datasets bench_datasets.cpp)
 target_link_libraries(bench_datasets PRIVATE pcb_objects benchmark::benchmark)
+
+add_executable(bench_gng bench_gng.cpp)
+target_link_libraries(bench_gng PRIVATE pcb_objects benchmark::benchmark)
+
+add_executable(bench_sor bench_sor.cpp)
+target_link_libraries(bench_sor PRIVATE pcb_objects benchmark::benchmark)
+
+add_executable(bench_filters bench_filters.cpp)
+target_link_libraries(bench_filters PRIVATE pcb_objects benchmark::benchmark)

@@ -9,6 +9,7 @@
 #include <functional>
 #include <map>
 
+#include "core/error.hpp"
 #include "core/io.hpp"
 #include "core/random.hpp"
 #include "core/registry.hpp"
@@ -74,6 +75,22 @@ TEST(Conformance, EveryMethodRunsAndIsDeterministic) {
     }
 }
 
+// An empty cloud reaching a filter (a pass-through that kept nothing, say) is an error that
+// names the method, not a silently empty run. `identity` alone passes it on unchanged.
+TEST(Conformance, EveryCloudStageRefusesAnEmptyCloudByName) {
+    for (const auto& [name, info] : Registry::get().methods()) {
+        if (!info.make_cloud_stage || name == "identity") continue;
+        SCOPED_TRACE(name);
+        Context ctx{5, 1};
+        try {
+            info.make_cloud_stage(defaults(info.params))->apply(Cloud{}, ctx);
+            ADD_FAILURE() << name << " accepted an empty cloud";
+        } catch (const Error& e) {
+            EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
+            EXPECT_NE(std::string(e.what()).find("empty"), std::string::npos) << e.what();
+        }
+    }
+}
 TEST(Conformance, EveryMetricReportsItsRegisteredOutputs) {
     const Cloud pred = tiny_cloud(true), gt = tiny_cloud(false);
     Mesh mesh;

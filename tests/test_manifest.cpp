@@ -503,9 +503,9 @@ TEST(ManifestRunId, GoldenValue) {
 // Validation errors: each names the file and the exact JSON pointer and says what was expected.
 
 TEST(ManifestErrors, UnknownMethodListsKnownMethods) {
-    EXPECT_TRUE(fails_at(with(base(), "/stages/filter/1/method", "voxel_grid"),
+    EXPECT_TRUE(fails_at(with(base(), "/stages/filter/1/method", "voxel_grd"),
                          "/stages/filter/1/method",
-                         {"voxel_grid", "identity", "random_sample", "voxel_grid_pcl"}));
+                         {"voxel_grd", "gng", "identity", "random_sample", "voxel_grid_pcl"}));
     EXPECT_TRUE(fails_at(without(base(), "/stages/filter/1/method"), "/stages/filter/1/method",
                          {"method"}));
 }

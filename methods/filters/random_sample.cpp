@@ -17,6 +17,7 @@ struct RandomSample final : CloudStage {
     explicit RandomSample(const Params& p) : points(p.integer("points")), ratio(p.real("ratio")) {}
 
     Cloud apply(const Cloud& input, Context& ctx) const override {
+        if (input.empty()) throw Error("random_sample: empty input cloud");
         const size_t n = input.size();
         size_t keep = points > 0
                           ? static_cast<size_t>(points)

@@ -1,10 +1,14 @@
-// voxel_grid_pcl: PCL's VoxelGrid (centroid of the points in each voxel; normals, colours and
-// intensity averaged too). Output order is PCL's (sorted by voxel index), deterministic.
+// voxel_grid_pcl: PCL's VoxelGrid (centroid of the points in each voxel; normals averaged and
+// renormalised, colours averaged and truncated, intensity averaged). Output order is PCL's
+// (sorted by voxel index), deterministic. Non-finite points are ignored (the cloud is handed
+// over as non-dense). Where PCL would return the input unchanged (int32 voxel-index overflow)
+// this throws. voxel_grid is the fast twin with the same cells and centroids.
 #include <pcl/filters/voxel_grid.h>
 
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <string>
 
 #include "core/convert_pcl.hpp"
 #include "core/error.hpp"
@@ -13,22 +17,41 @@
 namespace pcb {
 namespace {
 
-// PCL silently returns the input unchanged when the voxel count overflows int32; refuse instead.
+bool finite(const Vec3f& p) {
+    return std::isfinite(p.x()) && std::isfinite(p.y()) && std::isfinite(p.z());
+}
+
+// PCL prints a warning and returns the input unchanged when its voxel count overflows int32:
+// refuse instead, with PCL's own test in float (int64((max - min) * inv) + 1 per axis, product >
+// INT32_MAX), so this throws exactly when PCL would fall back. Cell numbers beyond int32 (PCL's
+// int casts would be undefined there) are refused too. Throws when no point is finite.
 void check_voxel_count(const Cloud& input, double leaf_m) {
-    Eigen::Vector3f lo = input.points[0], hi = input.points[0];
-    for (const auto& p : input.points) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+    const float big = std::numeric_limits<float>::max();
+    Vec3f lo = Vec3f::Constant(big), hi = Vec3f::Constant(-big);
+    for (const auto& p : input.points)
+        if (finite(p)) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+    if ((lo.array() > hi.array()).any())
+        throw Error("voxel_grid_pcl: the cloud has no finite point");
+    const float inv = 1.0f / static_cast<float>(leaf_m), limit = 2147483648.0f;
     double count = 1.0;
-    for (int d = 0; d < 3; ++d) count *= std::floor((hi[d] - lo[d]) / leaf_m) + 1.0;
-    if (count > static_cast<double>(std::numeric_limits<int32_t>::max()))
+    bool in_range = true;
+    for (int d = 0; d < 3; ++d) {
+        const float extent = (hi[d] - lo[d]) * inv;
+        in_range = in_range && extent < limit && std::abs(lo[d] * inv) < limit &&
+                   std::abs(hi[d] * inv) < limit;
+        if (in_range) count *= static_cast<double>(static_cast<int64_t>(extent) + 1);
+    }
+    if (!in_range || count > static_cast<double>(std::numeric_limits<int32_t>::max()))
         throw Error("voxel_grid_pcl: leaf_m = " + std::to_string(leaf_m) +
-                    " gives more voxels than PCL's int32 index allows for this cloud's extent; "
-                    "use a larger leaf_m");
+                    " gives more voxels than PCL's int32 index allows for this cloud's extent "
+                    "(PCL would return the input unchanged); use a larger leaf_m");
 }
 
 template <class P>
 typename pcl::PointCloud<P>::Ptr voxelize(const typename pcl::PointCloud<P>::Ptr& in, float leaf,
                                           int min_points) {
     pcl::VoxelGrid<P> grid;
+    in->is_dense = false;  // skip non-finite points, as voxel_grid does
     grid.setInputCloud(in);
     grid.setLeafSize(leaf, leaf, leaf);
     grid.setMinimumPointsNumberPerVoxel(static_cast<unsigned>(min_points));
@@ -41,13 +64,19 @@ struct VoxelGridPcl final : CloudStage {
     double leaf_m;
     int64_t min_points;
     explicit VoxelGridPcl(const Params& p)
-        : leaf_m(p.real("leaf_m")), min_points(p.integer("min_points")) {}
+        : leaf_m(p.real("leaf_m")), min_points(p.integer("min_points")) {
+        if (!(leaf_m > 0.0) || !std::isfinite(leaf_m))
+            throw Error("voxel_grid_pcl: leaf_m must be positive, got " + std::to_string(leaf_m));
+        if (min_points < 0) throw Error("voxel_grid_pcl: min_points must be >= 0");
+    }
 
     Cloud apply(const Cloud& input, Context&) const override {
-        if (input.empty()) return input;
+        if (input.empty()) throw Error("voxel_grid_pcl: empty input cloud");
         check_voxel_count(input, leaf_m);
         const auto leaf = static_cast<float>(leaf_m);
         const int min_pts = static_cast<int>(min_points);
+        if (!input.has_normals() && !input.has_colors() && !input.has_intensity())
+            return from_pcl(*voxelize<pcl::PointXYZ>(to_pcl_xyz(input), leaf, min_pts));
         if (!input.has_intensity())
             return from_pcl(
                 *voxelize<pcl::PointXYZRGBNormal>(to_pcl_rgb_normal(input), leaf, min_pts), input);

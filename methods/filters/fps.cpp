@@ -1,0 +1,58 @@
+// fps: farthest point sampling (core/fps.hpp): exactly `points` points (or ratio * N, rounded),
+// greedily each the point farthest from those already picked. The first pick is the first
+// finite input point (index 0 for a finite cloud), as Open3D's FarthestPointDownSample does, so
+// the result does not depend on the seed and is fully deterministic (ties to the lowest index;
+// threads change nothing). Asking for more points than the input has keeps them all, as
+// random_sample does. Output in pick order (every prefix is itself a farthest point sample),
+// with every field of the picked points. Non-finite points are never picked.
+#include "core/fps.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/error.hpp"
+#include "core/registry.hpp"
+
+namespace pcb {
+namespace {
+
+struct Fps final : CloudStage {
+    int64_t points;
+    double ratio;
+    explicit Fps(const Params& p) : points(p.integer("points")), ratio(p.real("ratio")) {
+        if (points < 0) throw Error("fps: points must be >= 0");
+        if (!(ratio > 0.0 && ratio <= 1.0)) throw Error("fps: ratio must be in (0, 1]");
+    }
+
+    Cloud apply(const Cloud& input, Context& ctx) const override {
+        if (input.empty()) throw Error("fps: empty input cloud");
+        std::vector<size_t> finite;  // input index of each candidate
+        std::vector<Vec3f> candidates;
+        finite.reserve(input.size()), candidates.reserve(input.size());
+        for (size_t i = 0; i < input.size(); ++i) {
+            const Vec3f& p = input.points[i];
+            if (!(std::isfinite(p.x()) && std::isfinite(p.y()) && std::isfinite(p.z()))) continue;
+            finite.push_back(i), candidates.push_back(p);
+        }
+        const auto n = static_cast<double>(candidates.size());
+        size_t keep =
+            points > 0 ? static_cast<size_t>(points) : static_cast<size_t>(std::llround(ratio * n));
+        keep = std::min(keep, candidates.size());
+        const std::vector<size_t> picks =
+            farthest_point_sample(candidates, keep, 0, std::max(1, ctx.threads));
+        Cloud out = input.empty_like(keep);
+        for (size_t k : picks) out.push_from(input, finite[k]);
+        return out;
+    }
+};
+
+PCB_REGISTER_FILTER("fps", Fps, 1,
+                    "farthest point sampling: exact count, first pick = first point, pick order",
+                    param("points", 0, at_least(0),
+                          "points to keep; 0 = use ratio (more than the input keeps all)",
+                          "points"),
+                    param("ratio", 0.5, in_open_closed(0.0, 1.0),
+                          "share of points to keep when points = 0 (rounded to nearest)"));
+
+}  // namespace
+}  // namespace pcb
