@@ -138,6 +138,33 @@ TEST(Runner, SameNumbersWithOneOrTwoJobs) {
     }
 }
 
+// A stage's own counters (Context::counts) land in the record as counts."<name>.<stage>": GNG's
+// signals and edges, FCSOR's checked clusters. The signal count of a GNG stopped by its size is
+// known exactly: one insertion per lambda signals, from 2 seed neurons to `neurons` plus any
+// neuron removed on the way.
+TEST(Runner, StageCountsReachTheRecord) {
+    TempDir dir;
+    const Plan plan = plan_in(dir, R"({"name": "counts", "seed": 2,
+      "dataset": {"generator": "mesh_sample", "params": {"mesh": "bunny00", "points": 3000}},
+      "stages": {"smooth": [{"method": "gng", "params": {"neurons": 50, "lambda": 20}}],
+                 "clean": [{"method": "fcsor", "params": {"k": 5, "clusters": 3}}]},
+      "metrics": ["points_out"]})");
+    RunOptions opt;
+    opt.out_dir = dir.file("out");
+    opt.progress = false;
+    ASSERT_EQ(run_plan(plan, opt).ok, 1u);
+    const ojson r = load_records(opt.out_dir).begin()->second;
+    const ojson& c = r["counts"];
+    EXPECT_EQ(c["neurons.smooth"], 50);
+    EXPECT_EQ(c["points.smooth"], 50);
+    EXPECT_EQ(c["signals.smooth"].get<double>(),
+              (48 + c["neurons_removed.smooth"].get<double>()) * 20);
+    EXPECT_GE(c["edges.smooth"].get<double>(), 25.0);  // no neuron is left without an edge
+    EXPECT_GT(c["clusters.clean"].get<double>(), 0.0);
+    EXPECT_LE(c["clusters_checked.clean"], c["clusters.clean"]);
+    EXPECT_EQ(c["points_out"], c["points.clean"]);
+}
+
 TEST(Runner, KilledSweepCompletesOnRerunWithoutCorruptRecords) {
     TempDir dir;
     const std::string manifest = dir.file("m.json");

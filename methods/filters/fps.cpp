@@ -12,6 +12,7 @@
 
 #include "core/error.hpp"
 #include "core/registry.hpp"
+#include "methods/filters/filter_util.hpp"
 
 namespace pcb {
 namespace {
@@ -31,13 +32,10 @@ struct Fps final : CloudStage {
         finite.reserve(input.size()), candidates.reserve(input.size());
         for (size_t i = 0; i < input.size(); ++i) {
             const Vec3f& p = input.points[i];
-            if (!(std::isfinite(p.x()) && std::isfinite(p.y()) && std::isfinite(p.z()))) continue;
+            if (!p.allFinite()) continue;
             finite.push_back(i), candidates.push_back(p);
         }
-        const auto n = static_cast<double>(candidates.size());
-        size_t keep =
-            points > 0 ? static_cast<size_t>(points) : static_cast<size_t>(std::llround(ratio * n));
-        keep = std::min(keep, candidates.size());
+        const size_t keep = count_to_keep(points, ratio, candidates.size());
         const std::vector<size_t> picks =
             farthest_point_sample(candidates, keep, 0, std::max(1, ctx.threads));
         Cloud out = input.empty_like(keep);

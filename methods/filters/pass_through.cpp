@@ -47,7 +47,7 @@ struct PassThrough final : CloudStage {
         Cloud out = input.empty_like(input.size());
         for (size_t i = 0; i < input.size(); ++i) {
             const Vec3f& p = input.points[i];
-            if (!(std::isfinite(p.x()) && std::isfinite(p.y()) && std::isfinite(p.z()))) continue;
+            if (!p.allFinite()) continue;
             if ((first.inside(p) && second.inside(p)) != negative) out.push_from(input, i);
         }
         return out;

@@ -7,6 +7,7 @@
 #include "core/error.hpp"
 #include "core/random.hpp"
 #include "core/registry.hpp"
+#include "methods/filters/filter_util.hpp"
 
 namespace pcb {
 namespace {
@@ -19,10 +20,7 @@ struct RandomSample final : CloudStage {
     Cloud apply(const Cloud& input, Context& ctx) const override {
         if (input.empty()) throw Error("random_sample: empty input cloud");
         const size_t n = input.size();
-        size_t keep = points > 0
-                          ? static_cast<size_t>(points)
-                          : static_cast<size_t>(std::llround(ratio * static_cast<double>(n)));
-        keep = std::min(keep, n);
+        const size_t keep = count_to_keep(points, ratio, n);
         // Our own index draw: std::uniform_int_distribution's output is implementation-defined,
         // so it would not give the same subset on every standard library.
         auto rng = ctx.rng();

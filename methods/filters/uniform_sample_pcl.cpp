@@ -16,21 +16,15 @@
 #include "core/convert_pcl.hpp"
 #include "core/error.hpp"
 #include "core/registry.hpp"
+#include "methods/filters/filter_util.hpp"
 
 namespace pcb {
 namespace {
 
-bool finite(const Vec3f& p) {
-    return std::isfinite(p.x()) && std::isfinite(p.y()) && std::isfinite(p.z());
-}
-
 // PCL's cell numbers: int(floor(p * inv)) per axis, index over (max_b - min_b + 1) cells.
 void check_cell_count(const Cloud& input, double radius_m) {
-    const float big = std::numeric_limits<float>::max();
-    Vec3f lo = Vec3f::Constant(big), hi = Vec3f::Constant(-big);
-    for (const auto& p : input.points)
-        if (finite(p)) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
-    if ((lo.array() > hi.array()).any())
+    Vec3f lo, hi;
+    if (!finite_bounds(input.points, lo, hi))
         throw Error("uniform_sample_pcl: the cloud has no finite point");
     const float inv = 1.0f / static_cast<float>(radius_m), limit = 2147483648.0f;
     double cells = 1.0;

@@ -13,24 +13,18 @@
 #include "core/convert_pcl.hpp"
 #include "core/error.hpp"
 #include "core/registry.hpp"
+#include "methods/filters/filter_util.hpp"
 
 namespace pcb {
 namespace {
-
-bool finite(const Vec3f& p) {
-    return std::isfinite(p.x()) && std::isfinite(p.y()) && std::isfinite(p.z());
-}
 
 // PCL prints a warning and returns the input unchanged when its voxel count overflows int32:
 // refuse instead, with PCL's own test in float (int64((max - min) * inv) + 1 per axis, product >
 // INT32_MAX), so this throws exactly when PCL would fall back. Cell numbers beyond int32 (PCL's
 // int casts would be undefined there) are refused too. Throws when no point is finite.
 void check_voxel_count(const Cloud& input, double leaf_m) {
-    const float big = std::numeric_limits<float>::max();
-    Vec3f lo = Vec3f::Constant(big), hi = Vec3f::Constant(-big);
-    for (const auto& p : input.points)
-        if (finite(p)) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
-    if ((lo.array() > hi.array()).any())
+    Vec3f lo, hi;
+    if (!finite_bounds(input.points, lo, hi))
         throw Error("voxel_grid_pcl: the cloud has no finite point");
     const float inv = 1.0f / static_cast<float>(leaf_m), limit = 2147483648.0f;
     double count = 1.0;
