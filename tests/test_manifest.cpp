@@ -906,4 +906,17 @@ TEST(ManifestSpecs, QuickstartManifestPlans) {
     EXPECT_FALSE(p.runs.empty());
 }
 
+// Every committed manifest (experiments/ and its subfolders) validates and plans at least one run.
+TEST(ManifestSpecs, EveryCommittedManifestPlans) {
+    size_t manifests = 0;
+    for (const auto& e : std::filesystem::recursive_directory_iterator(std::string(PCB_SOURCE_DIR) +
+                                                                       "/experiments")) {
+        if (e.path().extension() != ".json") continue;
+        SCOPED_TRACE(e.path().string());
+        ++manifests;
+        EXPECT_FALSE(pcb::load_plan(e.path().string()).runs.empty());
+    }
+    EXPECT_GE(manifests, 6u);  // quickstart, filters, and the four dataset previews
+}
+
 }  // namespace
