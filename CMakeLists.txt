@@ -25,7 +25,7 @@ find_package(nanoflann REQUIRED)
 find_package(Threads REQUIRED)
 # Debian's VTK (pulled in by PCLConfig) names MPI::MPI_C without finding MPI itself.
 find_package(MPI QUIET COMPONENTS C)
-find_package(PCL 1.13 REQUIRED COMPONENTS common io filters search kdtree surface)
+find_package(PCL 1.13 REQUIRED COMPONENTS common io filters search kdtree surface features keypoints registration sample_consensus)
 find_package(Open3D REQUIRED)
 # CGAL is header-only, but its exact number types call libgmp (libgmp-dev comes with libcgal-dev).
 find_library(GMP_LIBRARY gmp REQUIRED)

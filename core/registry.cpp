@@ -32,6 +32,18 @@ const char* to_string(Direction d) {
     return "?";
 }
 
+std::vector<ParamSpec> fixed_count_params() {
+    return {param("keypoints", 0, at_least(0),
+                  "fixed-count protocol of keypoint repeatability: exactly this many keypoints, "
+                  "the strongest "
+                  "responses, padded with seeded random cloud points when fewer are detected "
+                  "(counts keypoints_padded); 0 = every detection",
+                  "keypoints"),
+            param("keypoint_order", "response", one_of({"response", "random"}),
+                  "with keypoints > 0: the strongest responses, or a seeded random draw among the "
+                  "detections (USIP's protocol)")};
+}
+
 Registry& Registry::get() {
     static Registry registry;
     return registry;

@@ -7,6 +7,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "core/params.hpp"
@@ -23,8 +24,16 @@ struct MethodInfo {
     int version = 1;  // bump when the output for the same params changes; part of the run id
     std::string doc;
     std::vector<ParamSpec> params;
-    std::function<std::unique_ptr<CloudStage>(const Params&)> make_cloud_stage;
+    // Exactly one factory is set, matching `kind` (filters and upsamplers: make_cloud_stage).
+    std::function<std::unique_ptr<CloudStage>(const Params&)> make_cloud_stage = {};
+    std::function<std::unique_ptr<Detector>(const Params&)> make_detector = {};
+    std::function<std::unique_ptr<Descriptor>(const Params&)> make_descriptor = {};
+    std::function<std::unique_ptr<Aligner>(const Params&)> make_aligner = {};
 };
+
+/// Parameters every detector has besides its own (appended at registration): the fixed-count
+/// protocol of METRICS.md applied by the harness to the detector's output.
+std::vector<ParamSpec> fixed_count_params();
 
 enum class Direction { lower, higher, none };
 const char* to_string(Direction d);
@@ -60,6 +69,7 @@ struct MetricInput {
     const Keypoints* kp_b = nullptr;
     const Pose* T_ab = nullptr;
     const Cloud* cloud_b = nullptr;
+    const Alignment* alignment = nullptr;        // the last aligner's answer (with its statistics)
     std::map<std::string, double> stage_time_s;  // stage name -> wall time of its own call
     uint64_t seed = 0;
     int threads = 1;
@@ -150,6 +160,32 @@ bool register_cloud_stage(std::string name, StageKind kind, int version, std::st
     return Registry::get().add(std::move(info));
 }
 
+/// Registers a detector, descriptor or aligner whose TYPE has `explicit TYPE(const Params&)`.
+/// Detectors get fixed_count_params() appended to their own.
+template <class T>
+bool register_method(std::string name, int version, std::string doc,
+                     std::vector<ParamSpec> params) {
+    MethodInfo info;
+    info.name = std::move(name);
+    info.version = version;
+    info.doc = std::move(doc);
+    info.params = std::move(params);
+    auto make = [](const Params& p) { return std::make_unique<T>(p); };
+    if constexpr (std::is_base_of_v<Detector, T>) {
+        info.kind = StageKind::detector;
+        for (auto& spec : fixed_count_params()) info.params.push_back(std::move(spec));
+        info.make_detector = make;
+    } else if constexpr (std::is_base_of_v<Descriptor, T>) {
+        info.kind = StageKind::descriptor;
+        info.make_descriptor = make;
+    } else {
+        static_assert(std::is_base_of_v<Aligner, T>, "a Detector, Descriptor or Aligner");
+        info.kind = StageKind::aligner;
+        info.make_aligner = make;
+    }
+    return Registry::get().add(std::move(info));
+}
+
 }  // namespace pcb
 
 #define PCB_CONCAT_INNER(a, b) a##b
@@ -162,3 +198,9 @@ bool register_cloud_stage(std::string name, StageKind kind, int version, std::st
 #define PCB_REGISTER_UPSAMPLER(NAME, TYPE, VERSION, DOC, ...)                                    \
     static const bool PCB_CONCAT(pcb_registered_, __LINE__) = ::pcb::register_cloud_stage<TYPE>( \
         NAME, ::pcb::StageKind::upsampler, VERSION, DOC, {__VA_ARGS__})
+/// PCB_REGISTER_DETECTOR("iss", Iss, 1, "doc", param(...)); likewise DESCRIPTOR and ALIGNER.
+#define PCB_REGISTER_DETECTOR(NAME, TYPE, VERSION, DOC, ...)  \
+    static const bool PCB_CONCAT(pcb_registered_, __LINE__) = \
+        ::pcb::register_method<TYPE>(NAME, VERSION, DOC, {__VA_ARGS__})
+#define PCB_REGISTER_DESCRIPTOR PCB_REGISTER_DETECTOR
+#define PCB_REGISTER_ALIGNER PCB_REGISTER_DETECTOR

@@ -6,6 +6,7 @@
 #include "core/hash.hpp"
 #include "harness/expand.hpp"
 #include "harness/manifest_util.hpp"
+#include "harness/pipeline.hpp"
 #include "harness/specs.hpp"
 
 namespace pcb {
@@ -316,6 +317,30 @@ void add_run(Plan& plan, const DatasetConfig& d, const std::vector<StageConfig>&
     plan.runs.push_back(std::move(r));
 }
 
+// Cloud stages first, then at most one detector, at most one descriptor (after the detector),
+// then aligners: the order in which the runner chains them (harness/pipeline.hpp).
+void check_chain(const std::vector<StageConfig>& stages, const std::string& file) {
+    int last = 0;
+    bool detector = false, descriptor = false;
+    for (const auto& s : stages) {
+        const int rank = chain_rank(s.info->kind);
+        const std::string kind = to_string(s.info->kind);
+        if (rank < last)
+            fail(file, s.pointer + "/method",
+                 "a " + kind + " cannot follow a " +
+                     (last == 3 ? "registration" : last == 2 ? "descriptor" : "detector") +
+                     " stage; order the stages: filters/upsamplers, detector, descriptor, "
+                     "aligners");
+        if ((rank == 1 && detector) || (rank == 2 && descriptor))
+            fail(file, s.pointer + "/method", "a run has at most one " + kind + " stage");
+        if (rank == 2 && !detector)
+            fail(file, s.pointer + "/method",
+                 "a descriptor needs a detector stage before it (keypoints to describe)");
+        detector |= rank == 1, descriptor |= rank == 2;
+        last = rank;
+    }
+}
+
 std::vector<MetricSpec> read_metrics(const ojson& m, const std::string& file) {
     if (!m.contains("metrics") || !m["metrics"].is_array() || m["metrics"].empty())
         fail(file, "/metrics",
@@ -410,6 +435,7 @@ Plan make_plan(const ojson& m, const std::string& file) {
                     for (size_t s = 0; s < plan.stage_names.size(); ++s)
                         stages.push_back(make_stage(entries[plan.stage_names[s]][pos[s]],
                                                     plan.stage_names[s], combo, file));
+                    check_chain(stages, file);
                     add_run(plan, d, stages, file, seen);
                     size_t s = plan.stage_names.size();
                     while (s > 0 && ++pos[s - 1] == entries[plan.stage_names[s - 1]].size())

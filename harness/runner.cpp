@@ -8,6 +8,7 @@
 
 #include "core/error.hpp"
 #include "core/hash.hpp"
+#include "harness/pipeline.hpp"
 #include "harness/progress.hpp"
 #include "harness/provenance.hpp"
 #include "harness/store.hpp"
@@ -125,75 +126,6 @@ ojson base_record(const Plan& plan, const Run& run) {
     return r;
 }
 
-void run_stages_and_metrics(const Plan& plan, const Run& run, const DatasetItem& item, int threads,
-                            ojson& record) {
-    MetricInput in;
-    in.input = &item.input;
-    in.gt = &item.gt;
-    in.mesh = item.mesh.get();
-    in.seed = run.seed;
-    in.threads = threads;
-    in.cache = make_metric_cache();
-    std::map<std::string, std::map<std::string, double>> pool_stats;
-    in.pool_stats = &pool_stats;
-    record["counts"]["points_in"] = item.input.size();
-    Cloud current = item.input;
-    // Pairs: every cloud stage runs on view A and on view B (B with its own seed); the stage's
-    // time is the sum of both calls.
-    const bool pair = item.is_pair();
-    Cloud current_b = pair ? *item.input_b : Cloud{};
-    if (pair) record["counts"]["points_in_b"] = current_b.size();
-    for (const auto& s : run.stages) {
-        if (!s.info->make_cloud_stage)
-            throw Error("stage '" + s.stage + "': method '" + s.method + "' is a " +
-                        to_string(s.info->kind) + ", which this runner cannot chain yet");
-        auto stage = s.info->make_cloud_stage(s.params);
-        const auto t0 = Clock::now();
-        try {
-            Context ctx{derive_seed(run.seed, s.stage), threads};
-            current = stage->apply(current, ctx);
-            for (const auto& [name, value] : ctx.counts)
-                record["counts"][name + "." + s.stage] = value;
-            if (pair) {
-                Context ctx_b{derive_seed(run.seed, s.stage + "/b"), threads};
-                current_b = stage->apply(current_b, ctx_b);
-                for (const auto& [name, value] : ctx_b.counts)
-                    record["counts"][name + "_b." + s.stage] = value;
-            }
-        } catch (const std::exception& e) {
-            throw Error("stage '" + s.stage + "' (" + s.method + "): " + e.what());
-        }
-        in.stage_time_s[s.stage] = seconds_since(t0);
-        record["timings_s"][s.stage] = in.stage_time_s[s.stage];
-        record["counts"]["points." + s.stage] = current.size();
-        current.check("stage '" + s.stage + "' (" + s.method + ") output");
-        if (pair) {
-            record["counts"]["points_b." + s.stage] = current_b.size();
-            current_b.check("stage '" + s.stage + "' (" + s.method + ") output for view B");
-        }
-    }
-    record["counts"]["points_out"] = current.size();
-    if (pair) {
-        record["counts"]["points_out_b"] = current_b.size();
-        in.cloud_b = &current_b;
-        in.T_ab = &*item.T_ab;
-    }
-    in.pred = &current;
-    const auto t0 = Clock::now();
-    for (const auto& m : plan.metrics) {
-        try {
-            for (const auto& [name, value] : m.info->compute(in, m.params))
-                record["metrics"][name] = value;
-        } catch (const std::exception& e) {
-            throw Error("metric '" + m.name + "': " + e.what());
-        }
-    }
-    record["timings_s"]["metrics"] = seconds_since(t0);
-    record["pool_stats"] = ojson::object();
-    for (const auto& [value, stats] : pool_stats)
-        for (const auto& [k, v] : stats) record["pool_stats"][value][k] = v;
-}
-
 }  // namespace
 
 int shard_of(const std::string& run_id, int shard_count) {
@@ -209,7 +141,7 @@ ojson execute_with(const Plan& plan, const Run& run, int threads, DatasetCache& 
         const auto t0 = Clock::now();
         std::shared_ptr<const DatasetItem> item = cache.get(run);
         record["timings_s"]["dataset"] = seconds_since(t0);
-        run_stages_and_metrics(plan, run, *item, threads, record);
+        run_pipeline(plan, run, *item, threads, record);
     } catch (const std::exception& e) {
         record["status"] = "failed";
         record["error"] = e.what();

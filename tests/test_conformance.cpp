@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <functional>
 #include <map>
@@ -46,11 +47,105 @@ Params defaults(const std::vector<ParamSpec>& specs) {
     return resolve_params(specs, json::object(), "defaults");
 }
 
+Context ctx_with(int threads) { return Context{123, threads}; }
+
+void check_cloud_stage(const MethodInfo& info, const Cloud& in) {
+    Context c1 = ctx_with(1), c2 = ctx_with(2);
+    const Cloud a = info.make_cloud_stage(defaults(info.params))->apply(in, c1);
+    const Cloud b = info.make_cloud_stage(defaults(info.params))->apply(in, c2);
+    EXPECT_NO_THROW(a.check(info.name));
+    EXPECT_TRUE(same(a, b)) << "two runs with the same seed differ";
+    for (const auto& p : a.points) ASSERT_TRUE(p.allFinite());
+    if (info.kind == StageKind::filter && !a.empty()) {  // filters keep the fields
+        EXPECT_EQ(a.has_normals(), in.has_normals());
+        EXPECT_EQ(a.has_colors(), in.has_colors());
+        EXPECT_EQ(a.has_intensity(), in.has_intensity());
+    }
+}
+
+void check_detector(const MethodInfo& info, const Cloud& in) {
+    Context c1 = ctx_with(1), c2 = ctx_with(2);
+    const Keypoints a = info.make_detector(defaults(info.params))->detect(in, c1);
+    const Keypoints b = info.make_detector(defaults(info.params))->detect(in, c2);
+    EXPECT_EQ(a.points, b.points) << "two runs with the same seed differ";
+    EXPECT_EQ(a.source_index, b.source_index);
+    EXPECT_EQ(a.response, b.response);
+    ASSERT_EQ(a.source_index.size(), a.size());
+    ASSERT_EQ(a.response.size(), a.size()) << "every detection needs a response (fixed count)";
+    for (size_t i = 0; i < a.size(); ++i) {
+        ASSERT_TRUE(a.points[i].allFinite());
+        const int64_t s = a.source_index[i];
+        ASSERT_GE(s, -1);
+        ASSERT_LT(s, static_cast<int64_t>(in.size()));
+        if (s >= 0) {
+            EXPECT_EQ(a.points[i], in.points[static_cast<size_t>(s)]);
+        }
+    }
+}
+
+Keypoints every_nth_point(const Cloud& c, size_t n) {
+    Keypoints k;
+    for (size_t i = 0; i < c.size(); i += n) {
+        k.points.push_back(c.points[i]);
+        k.source_index.push_back(static_cast<int64_t>(i));
+        k.response.push_back(1.f);
+    }
+    return k;
+}
+
+bool same_bits(const Features& a, const Features& b) {
+    return a.dim == b.dim && a.data.size() == b.data.size() &&
+           std::memcmp(a.data.data(), b.data.data(), a.data.size() * sizeof(float)) == 0;
+}
+
+void check_descriptor(const MethodInfo& info, const Cloud& in) {
+    const Keypoints kp = every_nth_point(in, 20);
+    Context c1 = ctx_with(1), c2 = ctx_with(2);
+    Features a, b;
+    try {
+        a = info.make_descriptor(defaults(info.params))->describe(in, kp, c1);
+    } catch (const Error& e) {  // a colour descriptor may refuse a cloud without colours
+        const std::string what = e.what();
+        EXPECT_TRUE(!in.has_colors() && what.find("colour") != std::string::npos) << what;
+        return;
+    }
+    b = info.make_descriptor(defaults(info.params))->describe(in, kp, c2);
+    EXPECT_GT(a.dim, 0);
+    EXPECT_EQ(a.size(), kp.size()) << "one row per keypoint";
+    EXPECT_TRUE(same_bits(a, b)) << "two runs with the same seed differ";
+}
+
+// View B is view A moved by a small known motion; every 10th point is a keypoint with the same
+// made-up feature in both views, so the matches are all correct.
+void check_aligner(const MethodInfo& info, const Cloud& in) {
+    const Pose T_ab = Eigen::Translation3d(0.01, -0.005, 0.002) *
+                      Eigen::AngleAxisd(0.05, Vec3d(0.3, 0.2, 1.0).normalized());
+    Cloud b = in;
+    for (auto& p : b.points) p = (T_ab.inverse() * p.cast<double>()).cast<float>();
+    const Keypoints ka = every_nth_point(in, 10), kb = every_nth_point(b, 10);
+    Features f{"made_up", 4, {}};
+    for (size_t i = 0; i < ka.size(); ++i)
+        for (int j = 0; j < 4; ++j) f.data.push_back(static_cast<float>((i * 7919 + j * 31) % 97));
+    const View target{&in, &ka, &f}, source{&b, &kb, &f};
+    Context c1 = ctx_with(1), c2 = ctx_with(2);
+    const Alignment x =
+        info.make_aligner(defaults(info.params))->align(source, target, Pose::Identity(), c1);
+    const Alignment y =
+        info.make_aligner(defaults(info.params))->align(source, target, Pose::Identity(), c2);
+    EXPECT_TRUE(x.T_target_source.matrix().allFinite());
+    EXPECT_TRUE(x.T_target_source.isApprox(y.T_target_source, 0.0))
+        << "two runs with the same seed differ";
+    EXPECT_EQ(x.ransac_iterations, y.ransac_iterations);
+    EXPECT_EQ(x.inliers, y.inliers);
+}
+
 TEST(Conformance, EveryMethodRunsAndIsDeterministic) {
     ASSERT_FALSE(Registry::get().methods().empty());
     for (const auto& [name, info] : Registry::get().methods()) {
         SCOPED_TRACE(name);
-        ASSERT_TRUE(info.make_cloud_stage) << name << " has no factory";
+        const int factories = !!info.make_cloud_stage + !!info.make_detector +
+                              !!info.make_descriptor + !!info.make_aligner;
+        ASSERT_EQ(factories, 1) << name << " needs exactly one factory";
         EXPECT_FALSE(info.doc.empty());
         for (const auto& p : info.params) {
             EXPECT_FALSE(p.doc.empty()) << p.name;
@@ -59,31 +154,26 @@ TEST(Conformance, EveryMethodRunsAndIsDeterministic) {
         }
         for (bool fields : {false, true}) {
             const Cloud in = tiny_cloud(fields);
-            auto stage = info.make_cloud_stage(defaults(info.params));
-            Context c1{123, 1}, c2{123, 2};
-            const Cloud a = stage->apply(in, c1);
-            const Cloud b = info.make_cloud_stage(defaults(info.params))->apply(in, c2);
-            EXPECT_NO_THROW(a.check(name));
-            EXPECT_TRUE(same(a, b)) << "two runs with the same seed differ";
-            for (const auto& p : a.points) ASSERT_TRUE(p.allFinite());
-            if (info.kind == StageKind::filter && !a.empty()) {  // filters keep the fields
-                EXPECT_EQ(a.has_normals(), in.has_normals());
-                EXPECT_EQ(a.has_colors(), in.has_colors());
-                EXPECT_EQ(a.has_intensity(), in.has_intensity());
-            }
+            if (info.make_cloud_stage) check_cloud_stage(info, in);
+            if (info.make_detector) check_detector(info, in);
+            if (info.make_descriptor) check_descriptor(info, in);
+            if (info.make_aligner) check_aligner(info, in);
         }
     }
 }
 
 // An empty cloud reaching a filter (a pass-through that kept nothing, say) is an error that
 // names the method, not a silently empty run. `identity` alone passes it on unchanged.
-TEST(Conformance, EveryCloudStageRefusesAnEmptyCloudByName) {
+TEST(Conformance, EveryCloudStageDetectorAndDescriptorRefusesAnEmptyCloudByName) {
     for (const auto& [name, info] : Registry::get().methods()) {
-        if (!info.make_cloud_stage || name == "identity") continue;
+        if (info.make_aligner || name == "identity") continue;
         SCOPED_TRACE(name);
         Context ctx{5, 1};
         try {
-            info.make_cloud_stage(defaults(info.params))->apply(Cloud{}, ctx);
+            const Params p = defaults(info.params);
+            if (info.make_cloud_stage) info.make_cloud_stage(p)->apply(Cloud{}, ctx);
+            if (info.make_detector) info.make_detector(p)->detect(Cloud{}, ctx);
+            if (info.make_descriptor) info.make_descriptor(p)->describe(Cloud{}, Keypoints{}, ctx);
             ADD_FAILURE() << name << " accepted an empty cloud";
         } catch (const Error& e) {
             EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
@@ -108,6 +198,9 @@ TEST(Conformance, EveryMetricReportsItsRegisteredOutputs) {
         kp_b.source_index.push_back(static_cast<int64_t>(i * 5));
         kp_a.response.push_back(1.f), kp_b.response.push_back(1.f);
     }
+    Alignment alignment;
+    alignment.T_target_source = t_est;
+    alignment.ransac_iterations = 42, alignment.inliers = 12, alignment.correspondences = 20;
     for (const auto& [name, info] : Registry::get().metrics()) {
         SCOPED_TRACE(name);
         ASSERT_FALSE(info.outputs.empty());
@@ -115,6 +208,7 @@ TEST(Conformance, EveryMetricReportsItsRegisteredOutputs) {
         in.pred = &pred, in.input = &pred, in.gt = &gt, in.mesh = &mesh;
         in.T_est = &t_est, in.T_gt = &t_gt, in.source = &gt;
         in.kp_a = &kp_a, in.kp_b = &kp_b, in.T_ab = &t_gt, in.cloud_b = &gt;
+        in.alignment = &alignment;
         in.stage_time_s = {{"filter", 0.5}};
         in.seed = 5;
         const auto a = info.compute(in, defaults(info.params));

@@ -502,6 +502,30 @@ TEST(ManifestRunId, GoldenValue) {
 // ---------------------------------------------------------------------------------------------
 // Validation errors: each names the file and the exact JSON pointer and says what was expected.
 
+// Stages chain in the order cloud stages, detector, descriptor, aligners (harness/pipeline.hpp);
+// a manifest that breaks the order fails at the offending entry before any run.
+TEST(ManifestErrors, StagesMustChainFiltersDetectorDescriptorAligners) {
+    const auto chain = [](const char* stages) {
+        ojson m = base();
+        m["stages"] = ojson::parse(stages);
+        return m;
+    };
+    EXPECT_TRUE(fails_at(chain(R"({"kp": [{"method": "random"}],
+                                   "filter": [{"method": "identity"}]})"),
+                         "/stages/filter/0/method", {"cannot follow a detector", "order"}));
+    EXPECT_TRUE(fails_at(chain(R"({"d": [{"method": "fpfh"}]})"), "/stages/d/0/method",
+                         {"needs a detector stage"}));
+    EXPECT_TRUE(fails_at(chain(R"({"k1": [{"method": "random"}], "k2": [{"method": "uniform"}]})"),
+                         "/stages/k2/0/method", {"at most one detector"}));
+    EXPECT_TRUE(fails_at(chain(R"({"kp": [{"method": "random"}], "reg": [{"method": "ransac"}],
+                                   "d": [{"method": "fpfh"}]})"),
+                         "/stages/d/0/method", {"cannot follow a registration"}));
+    EXPECT_NO_THROW(pcb::make_plan(chain(R"({"f": [{"method": "identity"}],
+        "kp": [{"method": "random"}], "d": [{"method": "fpfh"}], "reg": [{"method": "ransac"}],
+        "refine": [{"method": "icp"}]})"),
+                                   "m.json"));
+}
+
 TEST(ManifestErrors, UnknownMethodListsKnownMethods) {
     EXPECT_TRUE(fails_at(with(base(), "/stages/filter/1/method", "voxel_grd"),
                          "/stages/filter/1/method",

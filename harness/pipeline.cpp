@@ -1,0 +1,249 @@
+#include "harness/pipeline.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <optional>
+
+#include "core/error.hpp"
+#include "core/hash.hpp"
+#include "metrics/cache.hpp"
+#include "metrics/keypoint_select.hpp"
+
+namespace pcb {
+
+int chain_rank(StageKind kind) {
+    switch (kind) {
+        case StageKind::filter:
+        case StageKind::upsampler:
+            return 0;
+        case StageKind::detector:
+            return 1;
+        case StageKind::descriptor:
+            return 2;
+        case StageKind::aligner:
+            return 3;
+    }
+    return 0;
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) {
+    return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// One view's state along the chain.
+struct ViewState {
+    Cloud cloud;
+    std::optional<Keypoints> keypoints;
+    std::optional<Features> features;
+    View view() const {
+        return {&cloud, keypoints ? &*keypoints : nullptr, features ? &*features : nullptr};
+    }
+};
+
+// The fixed-count protocol (METRICS.md) on a detector's output, from its `keypoints` and
+// `keypoint_order` parameters (registry fixed_count_params()).
+Keypoints fixed_count(const StageConfig& s, Keypoints detected, const Cloud& cloud, uint64_t seed,
+                      const std::string& suffix, ojson& counts) {
+    const int64_t k = s.params.integer("keypoints");
+    counts["keypoints_detected" + suffix + "." + s.stage] = detected.size();
+    if (k == 0) return detected;
+    FixedCount fc = select_fixed_count(detected, cloud, static_cast<size_t>(k), seed,
+                                       s.params.str("keypoint_order") == "random");
+    counts["keypoints_padded" + suffix + "." + s.stage] = fc.padded;
+    return std::move(fc.keypoints);
+}
+
+// Keypoints whose descriptor row has a non-finite value are dropped, with their row.
+void drop_undefined(Keypoints& kp, Features& f) {
+    Keypoints keep_kp;
+    Features keep_f{f.descriptor, f.dim, {}};
+    for (size_t i = 0; i < kp.size(); ++i) {
+        const float* row = f.row(i);
+        bool finite = true;
+        for (int j = 0; j < f.dim && finite; ++j) finite = std::isfinite(row[j]);
+        if (!finite) continue;
+        keep_kp.points.push_back(kp.points[i]);
+        if (!kp.source_index.empty()) keep_kp.source_index.push_back(kp.source_index[i]);
+        if (!kp.response.empty()) keep_kp.response.push_back(kp.response[i]);
+        keep_f.data.insert(keep_f.data.end(), row, row + f.dim);
+    }
+    kp = std::move(keep_kp);
+    f = std::move(keep_f);
+}
+
+class Chain {
+public:
+    Chain(const Run& run, const DatasetItem& item, int threads, ojson& record)
+        : run_(run), item_(item), threads_(threads), record_(record) {
+        a_.cloud = item.input;
+        if (item.is_pair()) b_.cloud = *item.input_b;
+    }
+
+    void stage(const StageConfig& s) {
+        const auto t0 = Clock::now();
+        try {
+            switch (s.info->kind) {
+                case StageKind::filter:
+                case StageKind::upsampler:
+                    cloud_stage(s);
+                    break;
+                case StageKind::detector:
+                    detect(s);
+                    break;
+                case StageKind::descriptor:
+                    describe(s);
+                    break;
+                case StageKind::aligner:
+                    align(s);
+                    break;
+            }
+        } catch (const std::exception& e) {
+            throw Error("stage '" + s.stage + "' (" + s.method + "): " + e.what());
+        }
+        stage_time_s[s.stage] = seconds_since(t0);
+        record_["timings_s"][s.stage] = stage_time_s[s.stage];
+    }
+
+    bool pair() const { return item_.is_pair(); }
+    const ViewState& a() const { return a_; }
+    const ViewState& b() const { return b_; }
+    const std::optional<Alignment>& alignment() const { return alignment_; }
+    std::map<std::string, double> stage_time_s;
+
+private:
+    Context context(const StageConfig& s, bool view_b) const {
+        return Context{derive_seed(run_.seed, view_b ? s.stage + "/b" : s.stage), threads_};
+    }
+    std::vector<ViewState*> views() { return pair() ? std::vector{&a_, &b_} : std::vector{&a_}; }
+    static std::string suffix(bool view_b) { return view_b ? "_b" : ""; }
+
+    void cloud_stage(const StageConfig& s) {
+        auto stage = s.info->make_cloud_stage(s.params);
+        for (ViewState* v : views()) {
+            const bool vb = v == &b_;
+            Context ctx = context(s, vb);
+            v->cloud = stage->apply(v->cloud, ctx);
+            for (const auto& [name, value] : ctx.counts)
+                record_["counts"][name + suffix(vb) + "." + s.stage] = value;
+            v->cloud.check("stage '" + s.stage + "' (" + s.method + ") output" +
+                           (vb ? " for view B" : ""));
+            record_["counts"][(vb ? "points_b." : "points.") + s.stage] = v->cloud.size();
+        }
+    }
+
+    void detect(const StageConfig& s) {
+        auto detector = s.info->make_detector(s.params);
+        for (ViewState* v : views()) {
+            const bool vb = v == &b_;
+            Context ctx = context(s, vb);
+            Keypoints kp = detector->detect(v->cloud, ctx);
+            v->keypoints = fixed_count(s, std::move(kp), v->cloud,
+                                       derive_seed(run_.seed, s.stage + "/fixed" + suffix(vb)),
+                                       suffix(vb), record_["counts"]);
+            record_["counts"]["keypoints" + suffix(vb) + "." + s.stage] = v->keypoints->size();
+        }
+    }
+
+    void describe(const StageConfig& s) {
+        auto descriptor = s.info->make_descriptor(s.params);
+        for (ViewState* v : views()) {
+            const bool vb = v == &b_;
+            if (!v->keypoints) throw Error("a descriptor stage needs a detector stage before it");
+            Context ctx = context(s, vb);
+            Features f = descriptor->describe(v->cloud, *v->keypoints, ctx);
+            if (f.dim <= 0 || f.data.size() != v->keypoints->size() * static_cast<size_t>(f.dim))
+                throw Error("the descriptor returned " + std::to_string(f.data.size()) +
+                            " values of dim " + std::to_string(f.dim) + " for " +
+                            std::to_string(v->keypoints->size()) + " keypoints");
+            const size_t before = v->keypoints->size();
+            drop_undefined(*v->keypoints, f);
+            record_["counts"]["keypoints_dropped" + suffix(vb) + "." + s.stage] =
+                before - v->keypoints->size();
+            v->features = std::move(f);
+        }
+    }
+
+    void align(const StageConfig& s) {
+        if (!pair())
+            throw Error(
+                "an aligner needs pairs of views (a pair generator such as object_pairs, "
+                "or \"pairs\" in the manifest's dataset entry)");
+        auto aligner = s.info->make_aligner(s.params);
+        Context ctx = context(s, false);
+        const Pose initial = alignment_ ? alignment_->T_target_source : Pose::Identity();
+        alignment_ = aligner->align(b_.view(), a_.view(), initial, ctx);
+        auto& counts = record_["counts"];
+        counts["ransac_iterations." + s.stage] = alignment_->ransac_iterations;
+        counts["inliers." + s.stage] = alignment_->inliers;
+        counts["correspondences." + s.stage] = alignment_->correspondences;
+        counts["converged." + s.stage] = alignment_->converged ? 1 : 0;
+        for (const auto& [name, value] : ctx.counts) counts[name + "." + s.stage] = value;
+    }
+
+    const Run& run_;
+    const DatasetItem& item_;
+    int threads_;
+    ojson& record_;
+    ViewState a_, b_;
+    std::optional<Alignment> alignment_;
+};
+
+void compute_metrics(const Plan& plan, MetricInput& in, ojson& record) {
+    std::map<std::string, std::map<std::string, double>> pool_stats;
+    in.pool_stats = &pool_stats;
+    const auto t0 = Clock::now();
+    for (const auto& m : plan.metrics) {
+        try {
+            for (const auto& [name, value] : m.info->compute(in, m.params))
+                record["metrics"][name] = value;
+        } catch (const std::exception& e) {
+            throw Error("metric '" + m.name + "': " + e.what());
+        }
+    }
+    record["timings_s"]["metrics"] = seconds_since(t0);
+    record["pool_stats"] = ojson::object();
+    for (const auto& [value, stats] : pool_stats)
+        for (const auto& [k, v] : stats) record["pool_stats"][value][k] = v;
+}
+
+}  // namespace
+
+void run_pipeline(const Plan& plan, const Run& run, const DatasetItem& item, int threads,
+                  ojson& record) {
+    record["counts"]["points_in"] = item.input.size();
+    if (item.is_pair()) record["counts"]["points_in_b"] = item.input_b->size();
+    Chain chain(run, item, threads, record);
+    for (const auto& s : run.stages) chain.stage(s);
+    record["counts"]["points_out"] = chain.a().cloud.size();
+
+    MetricInput in;
+    in.input = &item.input;
+    in.gt = &item.gt;
+    in.mesh = item.mesh.get();
+    in.seed = run.seed;
+    in.threads = threads;
+    in.cache = make_metric_cache();
+    in.stage_time_s = chain.stage_time_s;
+    in.pred = &chain.a().cloud;
+    if (chain.a().keypoints) in.kp_a = &*chain.a().keypoints;
+    if (chain.pair()) {
+        record["counts"]["points_out_b"] = chain.b().cloud.size();
+        in.cloud_b = &chain.b().cloud;
+        in.T_ab = &*item.T_ab;
+        if (chain.b().keypoints) in.kp_b = &*chain.b().keypoints;
+        // Registration is scored against the item's own source cloud (view B as generated), so
+        // that the rms_deviation_m ball is the same for every preprocessing of the same pair.
+        in.T_gt = &*item.T_ab;
+        in.source = item.input_b.get();
+    }
+    if (chain.alignment()) {
+        in.T_est = &chain.alignment()->T_target_source;
+        in.alignment = &*chain.alignment();
+    }
+    compute_metrics(plan, in, record);
+}
+
+}  // namespace pcb

@@ -1,0 +1,116 @@
+// iss: Intrinsic Shape Signatures keypoints (Zhong 2009) with PCL 1.13's ISSKeypoint3D: its
+// parameter checks, its neighbour search and its scatter matrix (getScatterMatrix: the sum over
+// the neighbours within salient_radius_m of (q - p)(q - p)^T about the query point p, zero below
+// min_neighbors). Eigenvalues l1 >= l2 >= l3; a point is salient when l2/l1 < gamma_21 and
+// l3/l2 < gamma_32, its saliency is l3, and keypoints are the salient points with at least
+// min_neighbors points within non_max_radius_m none of which has a larger l3.
+// response = l3 (m^2, PCL's third_eigen_value_; the ISS saliency). source_index = the point.
+//
+// PCL's own detection loop (impl/iss_3d.hpp) is replaced by a port of it, because in 1.13 a
+// point whose smallest eigenvalue rounds below zero (common on planes) leaves its ratios
+// uninitialised (new double[] is read unset), and its per-thread scratch makes results depend
+// on the thread count. The port skips such points (not salient) and is otherwise PCL's maths,
+// in index order, single-threaded: ctx.threads is not used. Boundary removal (PCL's
+// border_radius) is not offered (PCL's default, 0, disables it).
+#include <pcl/keypoints/iss_3d.h>
+
+#include <Eigen/Eigenvalues>
+#include <cmath>
+
+#include "core/convert_pcl.hpp"
+#include "core/error.hpp"
+#include "core/registry.hpp"
+#include "methods/keypoints/keypoint_util.hpp"
+
+namespace pcb {
+namespace {
+
+class IssPort final : public pcl::ISSKeypoint3D<pcl::PointXYZ, pcl::PointXYZ> {
+public:
+    std::vector<double> saliency;  // l3 of salient points, else 0
+    pcl::Indices found;            // keypoints, ascending
+
+protected:
+    void detectKeypoints(PointCloudOut& output) override {
+        const int n = static_cast<int>(input_->size());
+        saliency.assign(static_cast<size_t>(n), 0.0);
+        found.clear();
+        for (int i = 0; i < n; ++i) {
+            Eigen::Matrix3d cov;
+            getScatterMatrix(i, cov);
+            const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(cov,
+                                                                        Eigen::EigenvaluesOnly);
+            const double e1 = solver.eigenvalues()[2], e2 = solver.eigenvalues()[1],
+                         e3 = solver.eigenvalues()[0];
+            if (!std::isfinite(e1) || !std::isfinite(e2) || !std::isfinite(e3) || e3 < 0.0)
+                continue;
+            // A zero matrix gives 0/0 = NaN ratios, which fail both tests (as in PCL).
+            if (e2 / e1 < gamma_21_ && e3 / e2 < gamma_32_) saliency[static_cast<size_t>(i)] = e3;
+        }
+        pcl::Indices nn;
+        std::vector<float> sq_dist;
+        for (int i = 0; i < n; ++i) {
+            const double s = saliency[static_cast<size_t>(i)];
+            if (!(s > 0.0)) continue;
+            searchForNeighbors(i, non_max_radius_, nn, sq_dist);
+            if (static_cast<int>(nn.size()) < min_neighbors_) continue;
+            bool is_max = true;
+            for (const auto j : nn) is_max = is_max && !(s < saliency[static_cast<size_t>(j)]);
+            if (is_max) found.push_back(i);
+        }
+        output.clear();
+        for (const auto i : found) output.push_back((*input_)[static_cast<size_t>(i)]);
+    }
+};
+
+struct Iss final : Detector {
+    double salient_radius_m, non_max_radius_m, gamma_21, gamma_32;
+    int64_t min_neighbors;
+
+    explicit Iss(const Params& p)
+        : salient_radius_m(p.real("salient_radius_m")),
+          non_max_radius_m(p.real("non_max_radius_m")),
+          gamma_21(p.real("gamma_21")),
+          gamma_32(p.real("gamma_32")),
+          min_neighbors(p.integer("min_neighbors")) {
+        keypoints::require_positive("iss", "salient_radius_m", salient_radius_m);
+        keypoints::require_positive("iss", "non_max_radius_m", non_max_radius_m);
+        keypoints::require_positive("iss", "gamma_21", gamma_21);
+        keypoints::require_positive("iss", "gamma_32", gamma_32);
+        if (min_neighbors < 1) throw Error("iss: min_neighbors must be >= 1");
+    }
+
+    Keypoints detect(const Cloud& input, Context&) const override {
+        const keypoints::FinitePart part = keypoints::finite_part(input, "iss");
+        IssPort iss;
+        iss.setInputCloud(to_pcl_xyz(part.cloud));
+        iss.setSearchMethod(std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>());
+        iss.setSalientRadius(salient_radius_m);
+        iss.setNonMaxRadius(non_max_radius_m);
+        iss.setThreshold21(gamma_21);
+        iss.setThreshold32(gamma_32);
+        iss.setMinNeighbors(static_cast<int>(min_neighbors));
+        iss.setNumberOfThreads(1);
+        pcl::PointCloud<pcl::PointXYZ> out;
+        iss.compute(out);
+        std::vector<int64_t> indices;
+        std::vector<float> response;
+        for (const auto i : iss.found) {
+            indices.push_back(part.source[static_cast<size_t>(i)]);
+            response.push_back(static_cast<float>(iss.saliency[static_cast<size_t>(i)]));
+        }
+        return keypoints::keypoints_at(input, indices, response);
+    }
+};
+
+PCB_REGISTER_DETECTOR(
+    "iss", Iss, 1, "ISS keypoints (Zhong 2009), PCL ISSKeypoint3D; response = smallest eigenvalue",
+    param("salient_radius_m", 0.1, positive(), "neighbourhood of the scatter matrix", "m"),
+    param("non_max_radius_m", 0.05, positive(), "non-maximum suppression radius", "m"),
+    param("gamma_21", 0.975, positive(), "upper bound on l2 / l1"),
+    param("gamma_32", 0.975, positive(), "upper bound on l3 / l2"),
+    param("min_neighbors", 5, at_least(1),
+          "fewest points within either radius for a point to count", "points"));
+
+}  // namespace
+}  // namespace pcb

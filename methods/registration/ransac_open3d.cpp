@@ -1,0 +1,119 @@
+// ransac_open3d: Open3D 0.16's RegistrationRANSACBasedOnCorrespondence on our putative matches
+// (the same 1-NN / mutual / ratio matching as `ransac`), point-to-point SVD without scale,
+// ransac_n = 3, RANSACConvergenceCriteria(max_iterations, confidence), no pre-checkers.
+//
+// Differences from `ransac` (cpp/open3d/pipelines/registration/Registration.cpp, 0.16): a
+// hypothesis is scored by Open3D's fitness (the share of source keypoints whose nearest target
+// keypoint lies within the threshold, not the matches), the 3 samples may repeat, the early stop
+// uses the inlier ratio of the matches, and the best hypothesis is returned without a refit.
+// Open3D does not expose the number of trials, so ransac_iterations is 0. `inliers` counts the
+// matches within inlier_threshold_m under the returned T, as `ransac` does.
+//
+// Determinism: Open3D draws from one process-wide generator (utility::random::Seed) and runs the
+// trials under `omp parallel`, whose draws interleave by thread timing. The adapter seeds it from
+// ctx.seed and runs Open3D on one OpenMP thread (the calling thread's count, restored after)
+// under a process-wide mutex, so runs are reproducible and independent of ctx.threads; concurrent
+// runs of this peer in one process wait for each other.
+#include <dlfcn.h>
+#include <open3d/geometry/PointCloud.h>
+#include <open3d/pipelines/registration/Registration.h>
+#include <open3d/utility/Random.h>
+
+#include <mutex>
+
+#include "core/registry.hpp"
+#include "methods/registration/ransac.hpp"
+
+namespace pcb {
+namespace {
+
+namespace reg = open3d::pipelines::registration;
+
+// pcb_objects does not link OpenMP; Open3D loads libgomp, so its entry points are looked up.
+class OmpOneThread {
+public:
+    OmpOneThread()
+        : set_(reinterpret_cast<void (*)(int)>(dlsym(RTLD_DEFAULT, "omp_set_num_threads"))),
+          get_(reinterpret_cast<int (*)()>(dlsym(RTLD_DEFAULT, "omp_get_max_threads"))) {
+        if (!set_ || !get_) return;
+        previous_ = get_();
+        set_(1);
+    }
+    ~OmpOneThread() {
+        if (set_ && get_) set_(previous_);
+    }
+    OmpOneThread(const OmpOneThread&) = delete;
+    OmpOneThread& operator=(const OmpOneThread&) = delete;
+
+private:
+    void (*set_)(int);
+    int (*get_)();
+    int previous_ = 1;
+};
+
+open3d::geometry::PointCloud to_o3d(const std::vector<Vec3f>& points) {
+    open3d::geometry::PointCloud pc;
+    pc.points_.reserve(points.size());
+    for (const auto& p : points) pc.points_.push_back(p.cast<double>());
+    return pc;
+}
+
+struct RansacOpen3d final : Aligner {
+    double inlier_threshold_m, confidence;
+    int64_t max_iterations;
+    ransac::MatchOptions match;
+    explicit RansacOpen3d(const Params& p)
+        : inlier_threshold_m(p.real("inlier_threshold_m")),
+          confidence(p.real("confidence")),
+          max_iterations(p.integer("max_iterations")) {
+        match.mutual = p.boolean("mutual");
+        match.ratio = p.real("ratio");
+    }
+
+    Alignment align(const View& source, const View& target, const Pose& initial,
+                    Context& ctx) const override {
+        const auto pairs =
+            ransac::matched_pairs(source, target, match, ctx.threads, "ransac_open3d");
+        Alignment a;
+        a.correspondences = static_cast<int64_t>(pairs.matches.size());
+        a.ransac_iterations = 0;  // not exposed by Open3D
+        a.T_target_source = initial;
+        a.converged = false;
+        if (pairs.matches.size() < 3) return a;
+        reg::CorrespondenceSet corres;
+        for (const auto& m : pairs.matches)
+            corres.emplace_back(static_cast<int>(m.source), static_cast<int>(m.target));
+        const auto src = to_o3d(source.keypoints->points), dst = to_o3d(target.keypoints->points);
+        reg::RegistrationResult r;
+        {
+            static std::mutex open3d_random;
+            const std::lock_guard<std::mutex> lock(open3d_random);
+            const OmpOneThread one_thread;
+            open3d::utility::random::Seed(static_cast<int>(ctx.seed & 0x7fffffffu));
+            r = reg::RegistrationRANSACBasedOnCorrespondence(
+                src, dst, corres, inlier_threshold_m,
+                reg::TransformationEstimationPointToPoint(false), 3, {},
+                reg::RANSACConvergenceCriteria(static_cast<int>(max_iterations), confidence));
+        }
+        if (r.correspondence_set_.size() < 3) return a;
+        a.T_target_source.matrix() = r.transformation_;
+        a.inliers =
+            ransac::count_inliers(pairs.src, pairs.dst, a.T_target_source, inlier_threshold_m);
+        a.converged = true;
+        return a;
+    }
+};
+
+PCB_REGISTER_ALIGNER(
+    "ransac_open3d", RansacOpen3d, 1,
+    "Open3D RegistrationRANSACBasedOnCorrespondence on the 1-NN feature matches (peer of ransac)",
+    param("inlier_threshold_m", 1.0, positive(),
+          "Open3D max_correspondence_distance; also the inlier test of the reported count", "m"),
+    param("confidence", 0.99, in_open_closed(0.0, 1.0), "Open3D RANSACConvergenceCriteria"),
+    param("max_iterations", 10000, in_range(1, 2147483647), "trials at most", "trials"),
+    param("mutual", false, "keep a match only when it is also the target's 1-NN"),
+    param("ratio", 0.0, in_range(0.0, 1.0),
+          "Lowe's ratio test: keep when d1 < ratio * d2 (Euclidean); 0 = off"));
+
+}  // namespace
+}  // namespace pcb
