@@ -328,7 +328,9 @@ void check_chain(const std::vector<StageConfig>& stages, const std::string& file
         if (rank < last)
             fail(file, s.pointer + "/method",
                  "a " + kind + " cannot follow a " +
-                     (last == 3 ? "registration" : last == 2 ? "descriptor" : "detector") +
+                     (last == 3   ? "registration"
+                      : last == 2 ? "descriptor"
+                                  : "detector") +
                      " stage; order the stages: filters/upsamplers, detector, descriptor, "
                      "aligners");
         if ((rank == 1 && detector) || (rank == 2 && descriptor))
