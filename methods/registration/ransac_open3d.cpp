@@ -1,11 +1,15 @@
 // ransac_open3d: Open3D 0.16's RegistrationRANSACBasedOnCorrespondence on our putative matches
 // (the same 1-NN / mutual / ratio matching as `ransac`), point-to-point SVD without scale,
-// ransac_n = 3, RANSACConvergenceCriteria(max_iterations, confidence), no pre-checkers.
+// ransac_n = 3, RANSACConvergenceCriteria(max_iterations, confidence), with the pre-checkers of
+// Open3D's global-registration examples (edge length, distance).
 //
 // Differences from `ransac` (cpp/open3d/pipelines/registration/Registration.cpp, 0.16): a
 // hypothesis is scored by Open3D's fitness (the share of source keypoints whose nearest target
 // keypoint lies within the threshold, not the matches), the 3 samples may repeat, the early stop
-// uses the inlier ratio of the matches, and the best hypothesis is returned without a refit.
+// N = log(1 - confidence) / log(1 - fitness^3) uses that geometric fitness (so on LiDAR pairs,
+// whose keypoint clouds overlap widely under wrong transforms too, it stops after a few hundred
+// trials where the matches' inlier ratio would ask for thousands), and the best hypothesis is
+// returned without a refit. Without the checkers, a street's 180-degree-turned hypotheses win.
 // Open3D does not expose the number of trials, so ransac_iterations is 0. `inliers` counts the
 // matches within inlier_threshold_m under the returned T, as `ransac` does.
 //
@@ -59,12 +63,13 @@ open3d::geometry::PointCloud to_o3d(const std::vector<Vec3f>& points) {
 }
 
 struct RansacOpen3d final : Aligner {
-    double inlier_threshold_m, confidence;
+    double inlier_threshold_m, confidence, edge_length_ratio;
     int64_t max_iterations;
     ransac::MatchOptions match;
     explicit RansacOpen3d(const Params& p)
         : inlier_threshold_m(p.real("inlier_threshold_m")),
           confidence(p.real("confidence")),
+          edge_length_ratio(p.real("edge_length_ratio")),
           max_iterations(p.integer("max_iterations")) {
         match.mutual = p.boolean("mutual");
         match.ratio = p.real("ratio");
@@ -90,9 +95,16 @@ struct RansacOpen3d final : Aligner {
             const std::lock_guard<std::mutex> lock(open3d_random);
             const OmpOneThread one_thread;
             open3d::utility::random::Seed(static_cast<int>(ctx.seed & 0x7fffffffu));
+            // The pre-checkers of Open3D's own global-registration examples: a sample's edges
+            // must agree in length and its points must align within the threshold.
+            const reg::CorrespondenceCheckerBasedOnEdgeLength edges(edge_length_ratio);
+            const reg::CorrespondenceCheckerBasedOnDistance distance(inlier_threshold_m);
+            std::vector<std::reference_wrapper<const reg::CorrespondenceChecker>> checkers;
+            if (edge_length_ratio > 0) checkers.push_back(edges);
+            checkers.push_back(distance);
             r = reg::RegistrationRANSACBasedOnCorrespondence(
                 src, dst, corres, inlier_threshold_m,
-                reg::TransformationEstimationPointToPoint(false), 3, {},
+                reg::TransformationEstimationPointToPoint(false), 3, checkers,
                 reg::RANSACConvergenceCriteria(static_cast<int>(max_iterations), confidence));
         }
         if (r.correspondence_set_.size() < 3) return a;
@@ -111,6 +123,9 @@ PCB_REGISTER_ALIGNER(
           "Open3D max_correspondence_distance; also the inlier test of the reported count", "m"),
     param("confidence", 0.99, in_open_closed(0.0, 1.0), "Open3D RANSACConvergenceCriteria"),
     param("max_iterations", 10000, in_range(1, 2147483647), "trials at most", "trials"),
+    param("edge_length_ratio", 0.9, in_range(0.0, 1.0),
+          "CorrespondenceCheckerBasedOnEdgeLength: a sample's matching edges must agree within "
+          "this ratio (0 = no edge check); the distance checker (inlier_threshold_m) is always on"),
     param("mutual", false, "keep a match only when it is also the target's 1-NN"),
     param("ratio", 0.0, in_range(0.0, 1.0),
           "Lowe's ratio test: keep when d1 < ratio * d2 (Euclidean); 0 = off"));
