@@ -31,3 +31,6 @@ target_link_libraries(bench_sor PRIVATE pcb_objects benchmark::benchmark)
 
 add_executable(bench_filters bench_filters.cpp)
 target_link_libraries(bench_filters PRIVATE pcb_objects benchmark::benchmark)
+
+add_executable(bench_registration bench_registration.cpp)
+target_link_libraries(bench_registration PRIVATE pcb_objects benchmark::benchmark)
