@@ -28,6 +28,14 @@ namespace pcb {
 
 /// Throws pcb::Error "<method>: ..." for an empty cloud, a partly filled field or keypoint
 /// vectors of different lengths, or a source_index out of range.
+/// The `normal_radius_m` parameter every normal-using descriptor declares.
+inline ParamSpec normal_radius_param() {
+    return param("normal_radius_m", 0.1, positive(),
+                 "radius of the normal estimation (PCL NormalEstimationOMP), used only when the "
+                 "cloud has no normals",
+                 "m");
+}
+
 void check_describe_input(const std::string& method, const Cloud& cloud, const Keypoints& kp);
 
 /// p.real(name), checked finite and > 0 (throws pcb::Error "<method>: <name> must be ...").

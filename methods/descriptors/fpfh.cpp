@@ -56,10 +56,7 @@ PCB_REGISTER_DESCRIPTOR(
     "fpfh", Fpfh, 1, "PCL FPFHEstimationOMP: 33-bin Fast Point Feature Histogram at each keypoint",
     param("radius_m", 0.25, positive(), "feature radius: neighbours whose SPFH enter the FPFH",
           "m"),
-    param("normal_radius_m", 0.1, positive(),
-          "radius of the normal estimation (PCL NormalEstimationOMP), used only when the cloud "
-          "has no normals",
-          "m"));
+    normal_radius_param());
 
 }  // namespace
 }  // namespace pcb

@@ -83,10 +83,7 @@ PCB_REGISTER_DESCRIPTOR(
     param("max_nn", 100, at_least(2),
           "at most this many nearest neighbours within radius_m (Open3D's hybrid search)",
           "points"),
-    param("normal_radius_m", 0.1, positive(),
-          "radius of the normal estimation (PCL NormalEstimationOMP), used only when the cloud "
-          "has no normals",
-          "m"));
+    normal_radius_param());
 
 }  // namespace
 }  // namespace pcb

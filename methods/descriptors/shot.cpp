@@ -153,14 +153,11 @@ struct ShotColor final : Descriptor {
     }
 };
 
-#define PCB_SHOT_PARAMS                                                                        \
-    param("radius_m", 0.25, positive(), "support radius of the descriptor", "m"),              \
-        param("lrf_radius_m", 0.0, at_least(0.0),                                              \
-              "radius of the SHOT local reference frame; 0: radius_m", "m"),                   \
-        param("normal_radius_m", 0.1, positive(),                                              \
-              "radius of the normal estimation (PCL NormalEstimationOMP), used only when the " \
-              "cloud has no normals",                                                          \
-              "m")
+#define PCB_SHOT_PARAMS                                                           \
+    param("radius_m", 0.25, positive(), "support radius of the descriptor", "m"), \
+        param("lrf_radius_m", 0.0, at_least(0.0),                                 \
+              "radius of the SHOT local reference frame; 0: radius_m", "m"),      \
+        normal_radius_param()
 
 PCB_REGISTER_DESCRIPTOR("shot", Shot, 1,
                         "PCL SHOTEstimationOMP: 352-value Signature of Histograms of OrienTations",

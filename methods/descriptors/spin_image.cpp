@@ -86,10 +86,7 @@ PCB_REGISTER_DESCRIPTOR(
     param("min_neighbours", 2, at_least(2),
           "keypoints with fewer surface points within radius_m (itself included) get NaN",
           "points"),
-    param("normal_radius_m", 0.1, positive(),
-          "radius of the normal estimation (PCL NormalEstimationOMP), used only when the cloud "
-          "has no normals",
-          "m"));
+    normal_radius_param());
 
 }  // namespace
 }  // namespace pcb

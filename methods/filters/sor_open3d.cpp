@@ -18,39 +18,17 @@
 // honoured when OMP_NUM_THREADS is set (bench_sor sets it); otherwise Open3D uses every core.
 // Points with a non-finite coordinate are not given to Open3D (its tree would be undefined)
 // and are dropped. Output: kept points in input order with every optional field.
-#include <dlfcn.h>
 #include <open3d/geometry/PointCloud.h>
 
 #include <algorithm>
 #include <tuple>
 
+#include "core/omp_scope.hpp"
 #include "core/registry.hpp"
 #include "methods/filters/sor_kernel.hpp"
 
 namespace pcb {
 namespace {
-
-// pcb_objects does not link OpenMP; Open3D loads libgomp, so its entry points are looked up.
-class OmpThreadsScope {
-public:
-    explicit OmpThreadsScope(int threads)
-        : set_(reinterpret_cast<void (*)(int)>(dlsym(RTLD_DEFAULT, "omp_set_num_threads"))),
-          get_(reinterpret_cast<int (*)()>(dlsym(RTLD_DEFAULT, "omp_get_max_threads"))) {
-        if (!set_ || !get_) return;
-        previous_ = get_();
-        set_(std::max(threads, 1));
-    }
-    ~OmpThreadsScope() {
-        if (set_ && get_) set_(previous_);
-    }
-    OmpThreadsScope(const OmpThreadsScope&) = delete;
-    OmpThreadsScope& operator=(const OmpThreadsScope&) = delete;
-
-private:
-    void (*set_)(int);
-    int (*get_)();
-    int previous_ = 1;
-};
 
 struct SorOpen3d final : CloudStage {
     int64_t k;

@@ -13,7 +13,6 @@
 // Threads: Open3D 0.16.1's suppression loop appends to a shared vector from an OpenMP loop
 // without a lock (a data race), so the call runs with one OpenMP thread whatever ctx.threads;
 // the output is sorted by source index. Non-finite points are not given to Open3D.
-#include <dlfcn.h>
 #include <open3d/geometry/KDTreeFlann.h>
 #include <open3d/geometry/Keypoint.h>
 #include <open3d/geometry/PointCloud.h>
@@ -26,33 +25,12 @@
 #include <stdexcept>
 
 #include "core/error.hpp"
+#include "core/omp_scope.hpp"
 #include "core/registry.hpp"
 #include "methods/keypoints/keypoint_util.hpp"
 
 namespace pcb {
 namespace {
-
-// pcb_objects does not link OpenMP; Open3D loads libgomp, so its entry points are looked up.
-class OmpThreadsScope {
-public:
-    explicit OmpThreadsScope(int threads)
-        : set_(reinterpret_cast<void (*)(int)>(dlsym(RTLD_DEFAULT, "omp_set_num_threads"))),
-          get_(reinterpret_cast<int (*)()>(dlsym(RTLD_DEFAULT, "omp_get_max_threads"))) {
-        if (!set_ || !get_) return;
-        previous_ = get_();
-        set_(threads);
-    }
-    ~OmpThreadsScope() {
-        if (set_ && get_) set_(previous_);
-    }
-    OmpThreadsScope(const OmpThreadsScope&) = delete;
-    OmpThreadsScope& operator=(const OmpThreadsScope&) = delete;
-
-private:
-    void (*set_)(int);
-    int (*get_)();
-    int previous_ = 1;
-};
 
 // Open3D's ComputeModelResolution: mean distance to the nearest other point.
 double model_resolution(const open3d::geometry::PointCloud& pc,

@@ -18,13 +18,13 @@
 // ctx.seed and runs Open3D on one OpenMP thread (the calling thread's count, restored after)
 // under a process-wide mutex, so runs are reproducible and independent of ctx.threads; concurrent
 // runs of this peer in one process wait for each other.
-#include <dlfcn.h>
 #include <open3d/geometry/PointCloud.h>
 #include <open3d/pipelines/registration/Registration.h>
 #include <open3d/utility/Random.h>
 
 #include <mutex>
 
+#include "core/omp_scope.hpp"
 #include "core/registry.hpp"
 #include "methods/registration/ransac.hpp"
 
@@ -32,28 +32,6 @@ namespace pcb {
 namespace {
 
 namespace reg = open3d::pipelines::registration;
-
-// pcb_objects does not link OpenMP; Open3D loads libgomp, so its entry points are looked up.
-class OmpOneThread {
-public:
-    OmpOneThread()
-        : set_(reinterpret_cast<void (*)(int)>(dlsym(RTLD_DEFAULT, "omp_set_num_threads"))),
-          get_(reinterpret_cast<int (*)()>(dlsym(RTLD_DEFAULT, "omp_get_max_threads"))) {
-        if (!set_ || !get_) return;
-        previous_ = get_();
-        set_(1);
-    }
-    ~OmpOneThread() {
-        if (set_ && get_) set_(previous_);
-    }
-    OmpOneThread(const OmpOneThread&) = delete;
-    OmpOneThread& operator=(const OmpOneThread&) = delete;
-
-private:
-    void (*set_)(int);
-    int (*get_)();
-    int previous_ = 1;
-};
 
 open3d::geometry::PointCloud to_o3d(const std::vector<Vec3f>& points) {
     open3d::geometry::PointCloud pc;
@@ -93,7 +71,7 @@ struct RansacOpen3d final : Aligner {
         {
             static std::mutex open3d_random;
             const std::lock_guard<std::mutex> lock(open3d_random);
-            const OmpOneThread one_thread;
+            const OmpThreadsScope one_thread(1);
             open3d::utility::random::Seed(static_cast<int>(ctx.seed & 0x7fffffffu));
             // The pre-checkers of Open3D's own global-registration examples: a sample's edges
             // must agree in length and its points must align within the threshold.
