@@ -7,6 +7,7 @@
 constexpr size_t kLeafSize = 10;
 
 #include "core/error.hpp"
+#include "core/parallel.hpp"
 
 namespace pcb {
 
@@ -152,7 +153,7 @@ std::vector<double> nn_distances(const std::vector<Vec3f>& queries, const KdTree
     const std::vector<uint32_t> own =
         queries_tree ? std::vector<uint32_t>() : morton_order(queries);
     const std::vector<uint32_t>& order = queries_tree ? queries_tree->curve_order() : own;
-    auto work = [&](size_t begin, size_t end) {
+    auto work = [&](size_t begin, size_t end, size_t) {
         size_t j = begin < end ? target.nearest(queries[order[begin]]) : 0;
         for (size_t k = begin; k < end; ++k) {
             const uint32_t i = order[k];
@@ -161,14 +162,7 @@ std::vector<double> nn_distances(const std::vector<Vec3f>& queries, const KdTree
         }
     };
     const size_t n = queries.size();
-    const size_t t = std::max<size_t>(1, std::min<size_t>(threads, n / 1024 + 1));
-    if (t == 1) {
-        work(0, n);
-        return out;
-    }
-    std::vector<std::thread> pool;
-    for (size_t k = 0; k < t; ++k) pool.emplace_back(work, n * k / t, n * (k + 1) / t);
-    for (auto& th : pool) th.join();
+    parallel_ranges(n, threads_for(n, threads, 1024), work);
     return out;
 }
 

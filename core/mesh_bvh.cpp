@@ -5,6 +5,7 @@
 #include <thread>
 
 #include "core/error.hpp"
+#include "core/parallel.hpp"
 
 namespace pcb {
 
@@ -167,15 +168,10 @@ Vec3d MeshBvh::triangle_normal(int32_t t) const {
 std::vector<SurfacePoint> closest_points(const MeshBvh& bvh, const std::vector<Vec3f>& points,
                                          int threads) {
     std::vector<SurfacePoint> out(points.size());
-    auto work = [&](size_t begin, size_t end) {
+    auto work = [&](size_t begin, size_t end, size_t) {
         for (size_t i = begin; i < end; ++i) out[i] = bvh.closest(points[i].cast<double>());
     };
-    const size_t n = points.size();
-    const size_t t = std::max<size_t>(1, std::min<size_t>(threads, n / 256 + 1));
-    std::vector<std::thread> pool;
-    for (size_t k = 1; k < t; ++k) pool.emplace_back(work, n * k / t, n * (k + 1) / t);
-    work(0, n / t);
-    for (auto& th : pool) th.join();
+    parallel_ranges(points.size(), threads_for(points.size(), threads, 256), work);
     return out;
 }
 

@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "core/error.hpp"
+#include "core/parallel.hpp"
 
 namespace pcb {
 
@@ -227,16 +228,10 @@ size_t RayCaster::triangles() const { return impl_->id.size(); }
 
 std::vector<Hit> RayCaster::cast(const std::vector<Ray>& rays, int threads) const {
     std::vector<Hit> hits(rays.size());
-    const size_t n = rays.size();
-    const size_t workers = std::max<size_t>(1, std::min<size_t>(threads, n / 4096 + 1));
-    auto run = [&](size_t w) {
-        for (size_t i = w * n / workers; i < (w + 1) * n / workers; ++i)
-            hits[i] = impl_->cast(rays[i]);
-    };
-    std::vector<std::thread> pool;
-    for (size_t w = 1; w < workers; ++w) pool.emplace_back(run, w);
-    run(0);
-    for (auto& t : pool) t.join();
+    parallel_ranges(rays.size(), threads_for(rays.size(), threads, 4096),
+                    [&](size_t lo, size_t hi, size_t) {
+                        for (size_t i = lo; i < hi; ++i) hits[i] = impl_->cast(rays[i]);
+                    });
     return hits;
 }
 

@@ -22,23 +22,13 @@
 #include <type_traits>
 
 #include "core/error.hpp"
+#include "core/parallel.hpp"
 #include "core/registry.hpp"
 
 namespace pcb {
 namespace {
 
 constexpr uint64_t kNone = std::numeric_limits<uint64_t>::max();  // a non-finite point
-
-/// Runs fn(lo, hi, t) on `threads` contiguous ranges of [0, n), one thread each.
-template <class F>
-void parallel_ranges(size_t n, int threads, const F& fn) {
-    const size_t T = static_cast<size_t>(std::max(1, threads));
-    if (T == 1) return fn(size_t{0}, n, size_t{0});
-    std::vector<std::thread> pool;
-    for (size_t t = 1; t < T; ++t) pool.emplace_back(fn, n * t / T, n * (t + 1) / T, t);
-    fn(size_t{0}, n / T, size_t{0});
-    for (auto& th : pool) th.join();
-}
 
 // Branch-free (a per-point branch here is unpredictable): the sum is 0 unless a coordinate is
 // NaN or infinite.
