@@ -49,6 +49,11 @@ Keypoints fixed_count(const StageConfig& s, Keypoints detected, const Cloud& clo
                       const std::string& suffix, ojson& counts) {
     const int64_t k = s.params.integer("keypoints");
     counts["keypoints_detected" + suffix + "." + s.stage] = detected.size();
+    for (const size_t n : {detected.source_index.size(), detected.response.size()})
+        if (n != 0 && n != detected.size())
+            throw Error("the detector returned " + std::to_string(detected.size()) +
+                        " keypoints with " + std::to_string(n) +
+                        " source indices or responses (expected one each, or none)");
     if (k == 0) return detected;
     FixedCount fc = select_fixed_count(detected, cloud, static_cast<size_t>(k), seed,
                                        s.params.str("keypoint_order") == "random");
@@ -119,6 +124,11 @@ private:
     }
     std::vector<ViewState*> views() { return pair() ? std::vector{&a_, &b_} : std::vector{&a_}; }
     static std::string suffix(bool view_b) { return view_b ? "_b" : ""; }
+    // A stage's own counters (Context::counts) as counts."<name>[_b].<stage>".
+    void copy_counts(const Context& ctx, const StageConfig& s, bool view_b) {
+        for (const auto& [name, value] : ctx.counts)
+            record_["counts"][name + suffix(view_b) + "." + s.stage] = value;
+    }
 
     void cloud_stage(const StageConfig& s) {
         auto stage = s.info->make_cloud_stage(s.params);
@@ -126,8 +136,7 @@ private:
             const bool vb = v == &b_;
             Context ctx = context(s, vb);
             v->cloud = stage->apply(v->cloud, ctx);
-            for (const auto& [name, value] : ctx.counts)
-                record_["counts"][name + suffix(vb) + "." + s.stage] = value;
+            copy_counts(ctx, s, vb);
             v->cloud.check("stage '" + s.stage + "' (" + s.method + ") output" +
                            (vb ? " for view B" : ""));
             record_["counts"][(vb ? "points_b." : "points.") + s.stage] = v->cloud.size();
@@ -140,6 +149,7 @@ private:
             const bool vb = v == &b_;
             Context ctx = context(s, vb);
             Keypoints kp = detector->detect(v->cloud, ctx);
+            copy_counts(ctx, s, vb);
             v->keypoints = fixed_count(s, std::move(kp), v->cloud,
                                        derive_seed(run_.seed, s.stage + "/fixed" + suffix(vb)),
                                        suffix(vb), record_["counts"]);
@@ -154,6 +164,7 @@ private:
             if (!v->keypoints) throw Error("a descriptor stage needs a detector stage before it");
             Context ctx = context(s, vb);
             Features f = descriptor->describe(v->cloud, *v->keypoints, ctx);
+            copy_counts(ctx, s, vb);
             if (f.dim <= 0 || f.data.size() != v->keypoints->size() * static_cast<size_t>(f.dim))
                 throw Error("the descriptor returned " + std::to_string(f.data.size()) +
                             " values of dim " + std::to_string(f.dim) + " for " +
@@ -180,7 +191,7 @@ private:
         counts["inliers." + s.stage] = alignment_->inliers;
         counts["correspondences." + s.stage] = alignment_->correspondences;
         counts["converged." + s.stage] = alignment_->converged ? 1 : 0;
-        for (const auto& [name, value] : ctx.counts) counts[name + "." + s.stage] = value;
+        copy_counts(ctx, s, false);
     }
 
     const Run& run_;
@@ -213,6 +224,8 @@ void compute_metrics(const Plan& plan, MetricInput& in, ojson& record) {
 
 void run_pipeline(const Plan& plan, const Run& run, const DatasetItem& item, int threads,
                   ojson& record) {
+    if (item.is_pair() && !item.T_ab)
+        throw Error("dataset item '" + item.id + "' is a pair without its pose T_ab");
     record["counts"]["points_in"] = item.input.size();
     if (item.is_pair()) record["counts"]["points_in_b"] = item.input_b->size();
     Chain chain(run, item, threads, record);

@@ -52,10 +52,12 @@ int64_t source_of(const Keypoints& kp, size_t i) {
 
 FixedCount select_fixed_count(const Keypoints& detected, const Cloud& cloud, size_t k,
                               uint64_t seed, bool random_order) {
-    if (cloud.size() < k)
+    const size_t finite = static_cast<size_t>(std::count_if(
+        cloud.points.begin(), cloud.points.end(), [](const Vec3f& p) { return p.allFinite(); }));
+    if (finite < k)
         throw Error("fixed-count keypoints: asked for " + std::to_string(k) +
-                    " keypoints but the cloud has only " + std::to_string(cloud.size()) +
-                    " points to pad from");
+                    " keypoints but the cloud has only " + std::to_string(finite) +
+                    " finite points to pad from");
     if (!detected.source_index.empty() && detected.source_index.size() != detected.size())
         throw Error("fixed-count keypoints: source_index has " +
                     std::to_string(detected.source_index.size()) + " entries for " +
@@ -83,14 +85,15 @@ FixedCount select_fixed_count(const Keypoints& detected, const Cloud& cloud, siz
         kp.response.push_back(detected.response.empty() ? 0.f : detected.response[i]);
         if (kp.source_index.back() >= 0) taken.insert(kp.source_index.back());
     }
-    // Padding: cloud indices not already selected, in index order, then a seeded draw. Enough
-    // remain: at most picks.size() indices are taken and cloud.size() >= k.
+    // Padding: finite cloud points not already selected, in index order, then a seeded draw.
+    // Enough remain: at most picks.size() indices are taken and the finite points are >= k.
     out.padded = k - picks.size();
     if (out.padded == 0) return out;
     std::vector<int64_t> free_idx;
     free_idx.reserve(cloud.size());
     for (size_t i = 0; i < cloud.size(); ++i)
-        if (!taken.count(static_cast<int64_t>(i))) free_idx.push_back(static_cast<int64_t>(i));
+        if (cloud.points[i].allFinite() && !taken.count(static_cast<int64_t>(i)))
+            free_idx.push_back(static_cast<int64_t>(i));
     for (int64_t i : draw(std::move(free_idx), out.padded, rng)) {
         kp.points.push_back(cloud.points[static_cast<size_t>(i)]);
         kp.source_index.push_back(i);

@@ -238,6 +238,18 @@ TEST(KeypointSelect, PaddingCanUseTheWholeCloud) {
     EXPECT_EQ(g.keypoints.source_index[0], -1);
 }
 
+// Padding never takes a non-finite point (a NaN keypoint would be dropped by every descriptor
+// and count as non-repeatable), and the size check counts finite points only.
+TEST(KeypointSelect, PaddingSkipsNonFinitePoints) {
+    Cloud cloud = grid_cloud(10);
+    for (size_t i : {1u, 4u, 8u}) cloud.points[i].x() = NAN;
+    const Keypoints det = detections(cloud, {0}, {1.f});
+    const FixedCount f = select_fixed_count(det, cloud, 7, 3);
+    std::set<int64_t> seen(f.keypoints.source_index.begin(), f.keypoints.source_index.end());
+    EXPECT_EQ(seen, (std::set<int64_t>{0, 2, 3, 5, 6, 7, 9}));
+    EXPECT_THROW(select_fixed_count(det, cloud, 8, 3), Error);
+}
+
 TEST(KeypointSelect, RandomOrderDrawsAmongDetections) {
     const Cloud cloud = grid_cloud(40);
     std::vector<int64_t> idx;

@@ -93,8 +93,12 @@ struct Sift3d final : Detector {
         pcl::Indices nn;
         std::vector<float> sq;
         for (const auto& k : found) {
+            // The keypoint's scale (PCL reports one of scales[1..S]); the nearest, so that a
+            // last-bit difference between PCL's pow and ours cannot run past the end (i + 1 <= S +
+            // 2).
             size_t i = 1;
-            while (i + 1 < scales.size() && scales[i] != k.scale) ++i;
+            for (size_t j = 2; j + 1 < scales.size(); ++j)
+                if (std::abs(scales[j] - k.scale) < std::abs(scales[i] - k.scale)) i = j;
             if (tree.nearestKSearch(PointI(k.x, k.y, k.z, 0.f), 1, nn, sq) != 1)
                 throw Error("sift3d: keypoint not found in its octave");
             const auto at = static_cast<pcl::index_t>(nn[0]);
