@@ -11,7 +11,7 @@
 namespace pcb {
 
 struct Context {
-    uint64_t seed = 0;  // derived from the manifest seed and the run id
+    uint64_t seed = 0;  // from the view's data seed and the stages up to this one (pipeline.cpp)
     int threads = 1;    // threads a stage may use; results must not depend on it
     /// What a stage wants in its run's record besides the point count ("signals", "edges",
     /// "clusters"): the runner stores each as counts."<name>.<stage>". Must not depend on threads.

@@ -85,10 +85,17 @@ public:
         : run_(run), item_(item), threads_(threads), record_(record) {
         a_.cloud = item.input;
         if (item.is_pair()) b_.cloud = *item.input_b;
+        // A view pair's B has its own data seed; an intrinsic pair's B (one item) derives one.
+        seed_b_ = run.dataset.is_view_pair() ? run.data_seed_b : derive_seed(run.data_seed, "/b");
     }
 
     void stage(const StageConfig& s) {
         const auto t0 = Clock::now();
+        chain_key_ += json{{"stage", s.stage},
+                           {"method", s.method},
+                           {"version", s.info->version},
+                           {"params", s.params.values()}}
+                          .dump();
         try {
             switch (s.info->kind) {
                 case StageKind::filter:
@@ -119,8 +126,14 @@ public:
     std::map<std::string, double> stage_time_s;
 
 private:
-    Context context(const StageConfig& s, bool view_b) const {
-        return Context{derive_seed(run_.seed, view_b ? s.stage + "/b" : s.stage), threads_};
+    // A stage's seed depends on its view's data and on the stages up to it, not on the stages
+    // after it: runs that differ only later (another detector, another aligner) see the same
+    // filter output, e.g. one GNG network per view for every detector of a table.
+    uint64_t seed_for(bool view_b, const std::string& tag = "") const {
+        return derive_seed(view_b ? seed_b_ : run_.data_seed, chain_key_ + tag);
+    }
+    Context context(const StageConfig&, bool view_b) const {
+        return Context{seed_for(view_b), threads_};
     }
     std::vector<ViewState*> views() { return pair() ? std::vector{&a_, &b_} : std::vector{&a_}; }
     static std::string suffix(bool view_b) { return view_b ? "_b" : ""; }
@@ -150,8 +163,7 @@ private:
             Context ctx = context(s, vb);
             Keypoints kp = detector->detect(v->cloud, ctx);
             copy_counts(ctx, s, vb);
-            v->keypoints = fixed_count(s, std::move(kp), v->cloud,
-                                       derive_seed(run_.seed, s.stage + "/fixed" + suffix(vb)),
+            v->keypoints = fixed_count(s, std::move(kp), v->cloud, seed_for(vb, "/fixed"),
                                        suffix(vb), record_["counts"]);
             record_["counts"]["keypoints" + suffix(vb) + "." + s.stage] = v->keypoints->size();
         }
@@ -183,7 +195,8 @@ private:
                 "an aligner needs pairs of views (a pair generator such as object_pairs, "
                 "or \"pairs\" in the manifest's dataset entry)");
         auto aligner = s.info->make_aligner(s.params);
-        Context ctx = context(s, false);
+        // The aligner sees both views: its seed mixes in B's data seed.
+        Context ctx{seed_for(false, "/pair/" + std::to_string(seed_b_)), threads_};
         const Pose initial = alignment_ ? alignment_->T_target_source : Pose::Identity();
         alignment_ = aligner->align(b_.view(), a_.view(), initial, ctx);
         auto& counts = record_["counts"];
@@ -200,6 +213,8 @@ private:
     ojson& record_;
     ViewState a_, b_;
     std::optional<Alignment> alignment_;
+    uint64_t seed_b_ = 0;
+    std::string chain_key_;  // canonical JSON of the stages so far
 };
 
 void compute_metrics(const Plan& plan, MetricInput& in, ojson& record) {

@@ -2,6 +2,9 @@
 // count) -> descriptor -> aligners on pairs of LiDAR views, scored against the pairs' ground truth.
 #include <gtest/gtest.h>
 
+#include <map>
+#include <set>
+
 #include "harness/manifest.hpp"
 #include "harness/runner.hpp"
 #include "harness/store.hpp"
@@ -89,6 +92,29 @@ TEST(Pipeline, IcpRefinesTheRansacAnswer) {
     }
     EXPECT_GT(rte_coarse, 0.0);
     EXPECT_LT(rte_refined, 0.5 * rte_coarse) << "summed RTE over RANSAC's successful pairs";
+}
+
+// A stage's seed depends on the data and the stages up to it: two runs that differ only in the
+// detector keep the same random subset (same Chamfer distance, bit for bit); another subset
+// ratio gives another one.
+TEST(Pipeline, LaterStagesDoNotChangeEarlierOutputs) {
+    TempDir dir;
+    const auto records = run_manifest(dir, R"({"name": "prefix", "seed": 9,
+      "dataset": {"generator": "mesh_sample", "params": {"mesh": "bunny00", "points": 3000}},
+      "stages": {"pre": [{"method": "random_sample", "grid": {"ratio": [0.3, 0.31]}}],
+                 "kp": [{"method": "random", "params": {"count": 20}},
+                        {"method": "uniform", "params": {"leaf_m": 0.05}}]},
+      "metrics": ["chamfer_l1_avg"]})");
+    ASSERT_EQ(records.size(), 4u);
+    std::map<double, std::set<double>> chamfer_by_ratio;
+    for (const auto& [id, r] : records) {
+        ASSERT_EQ(r["status"], "ok") << r["error"];
+        chamfer_by_ratio[r["axes"]["pre.ratio"].get<double>()].insert(
+            r["metrics"]["chamfer_l1_avg"].get<double>());
+    }
+    ASSERT_EQ(chamfer_by_ratio.size(), 2u);
+    for (const auto& [ratio, values] : chamfer_by_ratio) EXPECT_EQ(values.size(), 1u) << ratio;
+    EXPECT_NE(*chamfer_by_ratio[0.3].begin(), *chamfer_by_ratio[0.31].begin());
 }
 
 TEST(Pipeline, AnAlignerWithoutPairsFailsTheRunClearly) {
