@@ -7,12 +7,10 @@
 #include <thread>
 
 #include "core/error.hpp"
-#include "core/hash.hpp"
 #include "harness/pipeline.hpp"
 #include "harness/progress.hpp"
 #include "harness/provenance.hpp"
 #include "harness/store.hpp"
-#include "metrics/cache.hpp"
 
 namespace pcb {
 
