@@ -4,13 +4,17 @@
 // TriangleMesh::SamplePointsPoissonDisk (the same method, init_factor 5, recomputing each
 // neighbour's weight by a radius search after every elimination). Both include the initial
 // uniform sample. Also farthest point sampling (core/fps) of 8192 of 200k points, 1 and 2
-// threads, and the uniform sampler alone.
+// threads, and the uniform sampler alone. FPS on a noisy unit sphere: ours (kd-tree) beside the
+// previous linear algorithm (one pass over all points per pick, copied below, one thread) for
+// 25k of 100k and 4096 of 1M points, and ours alone for 2.8M of 3.5M (an upsampler's cut).
 #include <benchmark/benchmark.h>
 #include <open3d/geometry/PointCloud.h>
 #include <open3d/geometry/TriangleMesh.h>
 #include <open3d/utility/Random.h>
 
+#include <limits>
 #include <map>
+#include <random>
 #include <string>
 
 #include "core/fps.hpp"
@@ -74,6 +78,60 @@ void BM_Fps_Ours(benchmark::State& state) {
         benchmark::DoNotOptimize(pcb::farthest_point_sample(points.points, n, 0, threads));
 }
 
+// Points on the unit sphere with 1% radial noise, cached per size.
+const std::vector<pcb::Vec3f>& noisy_sphere(size_t n) {
+    static std::map<size_t, std::vector<pcb::Vec3f>> cache;
+    auto it = cache.find(n);
+    if (it != cache.end()) return it->second;
+    std::mt19937_64 rng(n);
+    std::normal_distribution<double> g(0.0, 1.0);
+    std::vector<pcb::Vec3f> p(n);
+    for (auto& q : p) {
+        const pcb::Vec3d d = pcb::Vec3d(g(rng), g(rng), g(rng)).normalized();
+        q = (d * (1.0 + 0.01 * g(rng))).cast<float>();
+    }
+    return cache.emplace(n, std::move(p)).first->second;
+}
+
+// The previous core/fps algorithm (serial path): O(N·n), the reference for the speed-up.
+std::vector<size_t> fps_linear(const std::vector<pcb::Vec3f>& p, size_t n, size_t start) {
+    const size_t N = p.size();
+    std::vector<double> x(N), y(N), z(N), dist(N, std::numeric_limits<double>::infinity());
+    for (size_t i = 0; i < N; ++i) x[i] = p[i].x(), y[i] = p[i].y(), z[i] = p[i].z();
+    std::vector<size_t> out{start};
+    dist[start] = -1.0;
+    while (out.size() < n) {
+        const size_t q = out.back();
+        double best = -1.0;
+        size_t arg = 0;
+        for (size_t i = 0; i < N; ++i) {
+            double di = dist[i];
+            if (di < 0.0) continue;
+            const double dx = x[i] - x[q], dy = y[i] - y[q], dz = z[i] - z[q];
+            const double dd = dx * dx + dy * dy + dz * dz;
+            if (dd < di) dist[i] = di = dd;
+            if (di > best) best = di, arg = i;
+        }
+        dist[arg] = -1.0;
+        out.push_back(arg);
+    }
+    return out;
+}
+
+// Args: points N, picks n.
+void BM_FpsSphere_Ours(benchmark::State& state) {
+    const auto& p = noisy_sphere(static_cast<size_t>(state.range(0)));
+    for (auto _ : state)
+        benchmark::DoNotOptimize(
+            pcb::farthest_point_sample(p, static_cast<size_t>(state.range(1)), 0, 1));
+}
+
+void BM_FpsSphere_Linear(benchmark::State& state) {
+    const auto& p = noisy_sphere(static_cast<size_t>(state.range(0)));
+    for (auto _ : state)
+        benchmark::DoNotOptimize(fps_linear(p, static_cast<size_t>(state.range(1)), 0));
+}
+
 // Args: mesh (0 blade, 1 bunny00), points, threads.
 BENCHMARK(BM_PoissonDisk_Ours)
     ->Args({0, 8192, 1})
@@ -84,6 +142,16 @@ BENCHMARK(BM_PoissonDisk_Ours)
 BENCHMARK(BM_PoissonDisk_Open3d)->Args({0, 8192})->Args({1, 8192})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_UniformSample_Ours)->Args({0, 40960})->Args({1, 40960})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Fps_Ours)->Args({8192, 1})->Args({8192, 2})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_FpsSphere_Ours)
+    ->Args({100000, 25000})
+    ->Args({1000000, 4096})
+    ->Args({3500000, 2800000})
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_FpsSphere_Linear)
+    ->Args({100000, 25000})
+    ->Args({1000000, 4096})
+    ->Iterations(1)
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -12,7 +12,9 @@
 #include <cmath>
 #include <iostream>
 #include <limits>
+#include <random>
 #include <set>
+#include <tuple>
 
 #include "core/error.hpp"
 #include "core/fps.hpp"
@@ -93,6 +95,144 @@ TEST(Sampling, FpsIsThreadCountIndependentAndChecksItsArguments) {
     EXPECT_TRUE(farthest_point_sample(p, 0, 0).empty());
     EXPECT_THROW(farthest_point_sample(p, p.size() + 1, 0), Error);
     EXPECT_THROW(farthest_point_sample(p, 3, p.size()), Error);
+}
+
+// The old O(N·n) algorithm: one min-distance array lowered by each pick (strict <), argmax with
+// the lowest index on ties. Checked against fps_brute, then the twin for sizes fps_brute can't do.
+std::vector<size_t> fps_linear(const std::vector<Vec3f>& p, size_t n, size_t start) {
+    std::vector<size_t> out;
+    if (n == 0) return out;
+    std::vector<double> dist(p.size(), std::numeric_limits<double>::infinity());
+    out.push_back(start);
+    dist[start] = -1;
+    while (out.size() < n) {
+        const Vec3f& q = p[out.back()];
+        double best = -1;
+        size_t arg = 0;
+        for (size_t i = 0; i < p.size(); ++i) {
+            if (dist[i] < 0) continue;
+            const double dx = double(p[i].x()) - q.x(), dy = double(p[i].y()) - q.y(),
+                         dz = double(p[i].z()) - q.z();
+            dist[i] = std::min(dist[i], dx * dx + dy * dy + dz * dz);
+            if (dist[i] > best) best = dist[i], arg = i;
+        }
+        dist[arg] = -1;
+        out.push_back(arg);
+    }
+    return out;
+}
+
+void expect_fps_exact(const std::vector<Vec3f>& p, size_t n, size_t start, const char* what) {
+    EXPECT_EQ(farthest_point_sample(p, n, start), fps_linear(p, n, start))
+        << what << ": N " << p.size() << ", n " << n << ", start " << start;
+}
+
+TEST(Sampling, FpsLinearTwinMatchesBruteForce) {
+    auto p = random_points(300, 21);
+    for (int i = 0; i < 5; ++i)
+        for (int j = 0; j < 5; ++j) p.push_back(Vec3f(float(i), float(j), 0.f));
+    for (size_t i = 0; i < 30; ++i) p.push_back(p[i * 3]);
+    EXPECT_EQ(fps_linear(p, p.size(), 7), fps_brute(p, p.size(), 7));
+}
+
+// Sizes around one leaf (32 points) and the linear/tree switch (32 picks), n from 0 to N.
+TEST(Sampling, FpsTreeMatchesLinearOnRandomClouds) {
+    for (size_t N : {1, 2, 5, 31, 32, 33, 64, 65, 257, 3000}) {
+        const auto p = random_points(N, 100 + N);
+        for (size_t n : {size_t(0), size_t(1), std::min<size_t>(N, 31), std::min<size_t>(N, 32),
+                         std::min<size_t>(N, 33), N / 2, N})
+            expect_fps_exact(p, n, 0, "random");
+        expect_fps_exact(p, N, N - 1, "random, last start");
+    }
+    const auto big = random_points(40000, 5);
+    expect_fps_exact(big, 4000, 12345, "random 40k");
+}
+
+// Integer lattice: huge numbers of exactly equal distances, so every pick is a tie break.
+TEST(Sampling, FpsTreeMatchesLinearOnALattice) {
+    std::vector<Vec3f> p;
+    for (int i = 0; i < 16; ++i)
+        for (int j = 0; j < 16; ++j)
+            for (int k = 0; k < 8; ++k) p.push_back(Vec3f(float(i), float(j), float(k)));
+    for (size_t start : {size_t(0), size_t(1000), p.size() - 1}) {
+        expect_fps_exact(p, p.size(), start, "lattice");
+    }
+    std::vector<Vec3f> plane;  // flat: one axis of every box is empty
+    for (int i = 0; i < 70; ++i)
+        for (int j = 0; j < 70; ++j) plane.push_back(Vec3f(i * 0.5f, j * 0.5f, 3.f));
+    expect_fps_exact(plane, plane.size(), 2000, "plane lattice");
+}
+
+// Every position three times, shuffled: after all distinct positions come the duplicates in index
+// order.
+TEST(Sampling, FpsTreeMatchesLinearOnDuplicates) {
+    const auto base = random_points(600, 6);
+    std::vector<Vec3f> p;
+    for (int r = 0; r < 3; ++r) p.insert(p.end(), base.begin(), base.end());
+    std::mt19937_64 rng(7);
+    std::shuffle(p.begin(), p.end(), rng);
+    const auto all = farthest_point_sample(p, p.size(), 10);
+    EXPECT_EQ(all, fps_linear(p, p.size(), 10));
+    auto key = [&](size_t i) { return std::make_tuple(p[i].x(), p[i].y(), p[i].z()); };
+    std::set<std::tuple<float, float, float>> first;
+    for (size_t k = 0; k < base.size(); ++k) first.insert(key(all[k]));
+    EXPECT_EQ(first.size(), base.size());
+    EXPECT_TRUE(std::is_sorted(all.begin() + base.size(), all.end()));
+    std::vector<Vec3f> same(100, Vec3f(1.f, 2.f, 3.f));  // one position only: index order
+    auto expected = std::vector<size_t>{40};
+    for (size_t i = 0; i < 100; ++i)
+        if (i != 40) expected.push_back(i);
+    EXPECT_EQ(farthest_point_sample(same, 100, 40), expected);
+}
+
+// Tight clusters (one at 1e-6 scale) with far outliers (up to 1e30): boxes of very different
+// sizes and distances spanning many orders of magnitude.
+TEST(Sampling, FpsTreeMatchesLinearOnClustersWithOutliers) {
+    std::mt19937_64 rng(8);
+    std::normal_distribution<float> g(0.f, 1.f);
+    std::vector<Vec3f> p;
+    const float scales[] = {1.f, 0.01f, 1e-6f};
+    for (int c = 0; c < 6; ++c)
+        for (int i = 0; i < 800; ++i)
+            p.push_back(Vec3f(10.f * c, 0.f, 0.f) + scales[c % 3] * Vec3f(g(rng), g(rng), g(rng)));
+    for (float far : {1e3f, -1e6f, 1e12f, 3e30f}) {
+        p.push_back(Vec3f(far, 0.f, 1.f));
+        p.push_back(Vec3f(0.5f, far, -far));
+    }
+    std::shuffle(p.begin(), p.end(), rng);
+    for (size_t start : {size_t(0), size_t(333)}) {
+        expect_fps_exact(p, 1000, start, "clusters");
+        expect_fps_exact(p, p.size(), start, "clusters, all");
+    }
+}
+
+// NaN and inf coordinates: such a point's distance never drops (inf or NaN is never smaller),
+// so the rule still orders them; the tree keeps them aside.
+TEST(Sampling, FpsTreeMatchesLinearWithNonFinitePoints) {
+    auto p = random_points(500, 9);
+    const float inf = std::numeric_limits<float>::infinity(),
+                nan = std::numeric_limits<float>::quiet_NaN();
+    for (size_t i : {3, 50, 51, 200, 499}) p[i].x() = nan;
+    for (size_t i : {7, 300}) p[i].y() = -inf;
+    p[301] = Vec3f(inf, inf, inf);
+    for (size_t start : {size_t(0), size_t(50), size_t(301), size_t(499)}) {
+        expect_fps_exact(p, 100, start, "non-finite");
+        expect_fps_exact(p, p.size(), start, "non-finite, all");
+    }
+    std::vector<Vec3f> none(40, Vec3f(nan, 0.f, 0.f));
+    expect_fps_exact(none, 40, 5, "all non-finite");
+}
+
+// The linear path (few picks, threaded) and the tree path agree: FPS picks are prefixes.
+TEST(Sampling, FpsFewPicksArePrefixesOfManyPicks) {
+    const auto p = random_points(150000, 10);  // large enough for 4 threads in the linear path
+    const auto many = farthest_point_sample(p, 3000, 77, 4);
+    EXPECT_EQ(farthest_point_sample(p, 3000, 77, 1), many);
+    for (size_t n : {2, 20, 31}) {
+        const auto few = farthest_point_sample(p, n, 77, 4);
+        EXPECT_EQ(few, farthest_point_sample(p, n, 77, 1));
+        EXPECT_EQ(few, std::vector<size_t>(many.begin(), many.begin() + n)) << n;
+    }
 }
 
 // --- Poisson-disk ---
