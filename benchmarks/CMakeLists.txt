@@ -34,3 +34,6 @@ target_link_libraries(bench_filters PRIVATE pcb_objects benchmark::benchmark)
 
 add_executable(bench_registration bench_registration.cpp)
 target_link_libraries(bench_registration PRIVATE pcb_objects benchmark::benchmark)
+
+add_executable(bench_upsampling bench_upsampling.cpp)
+target_link_libraries(bench_upsampling PRIVATE pcb_objects benchmark::benchmark)

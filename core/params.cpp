@@ -1,5 +1,6 @@
 #include "core/params.hpp"
 
+#include <cctype>
 #include <cmath>
 #include <cstdint>
 #include <sstream>
@@ -18,6 +19,8 @@ const char* to_string(ParamType t) {
             return "real";
         case ParamType::string:
             return "string";
+        case ParamType::scalar:
+            return "scalar";
     }
     return "?";
 }
@@ -107,6 +110,15 @@ std::string ParamSpec::check(json& value) const {
             value = value.get<double>();
             if (!std::isfinite(value.get<double>())) return expected + ", got " + value.dump();
             break;
+        case ParamType::scalar:
+            // Kept as given: a bool, a string, an int64 or a finite real.
+            if (value.is_boolean() || value.is_string()) return "";
+            if (value.is_number_unsigned() &&
+                value.get<uint64_t>() <= static_cast<uint64_t>(INT64_MAX))
+                value = static_cast<int64_t>(value.get<uint64_t>());
+            if (value.is_number_integer() && !value.is_number_unsigned()) return "";
+            if (value.is_number_float() && std::isfinite(value.get<double>())) return "";
+            return "expected a scalar (bool, int, real or string), got " + value.dump();
     }
     const double v = value.get<double>();
     const auto& c = constraint;
@@ -130,6 +142,31 @@ ParamSpec param(std::string name, const char* def, Constraint c, std::string doc
     return {std::move(name), ParamType::string, std::string(def), std::move(c), std::move(doc), ""};
 }
 
+ParamSpec extra_params(std::string doc) {
+    return {"*", ParamType::scalar, json(), any(), std::move(doc), ""};
+}
+
+namespace {
+bool is_identifier(const std::string& name) {
+    if (name.empty() || std::isdigit(static_cast<unsigned char>(name[0]))) return false;
+    for (char c : name)
+        if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_')) return false;
+    return true;
+}
+}  // namespace
+
+const ParamSpec* find_param(const std::vector<ParamSpec>& specs, const std::string& name) {
+    const ParamSpec* wildcard = nullptr;
+    for (const auto& s : specs) {
+        if (is_wildcard(s)) {
+            wildcard = &s;
+        } else if (s.name == name) {
+            return &s;
+        }
+    }
+    return wildcard && is_identifier(name) ? wildcard : nullptr;
+}
+
 const json& Params::at(const std::string& name) const {
     auto it = values_.find(name);
     if (it == values_.end()) throw Error("parameter '" + name + "' is not declared");
@@ -145,9 +182,7 @@ Params resolve_params(const std::vector<ParamSpec>& specs, const json& given,
     if (!given.is_object()) throw ManifestError(where + ": expected an object of parameters");
     json out = json::object();
     for (const auto& [key, value] : given.items()) {
-        const ParamSpec* spec = nullptr;
-        for (const auto& s : specs)
-            if (s.name == key) spec = &s;
+        const ParamSpec* spec = find_param(specs, key);
         if (!spec) {
             std::string known;
             for (const auto& s : specs) known += (known.empty() ? "" : ", ") + s.name;
@@ -160,7 +195,7 @@ Params resolve_params(const std::vector<ParamSpec>& specs, const json& given,
         out[key] = v;
     }
     for (const auto& s : specs)
-        if (!out.contains(s.name)) out[s.name] = s.default_value;
+        if (!is_wildcard(s) && !out.contains(s.name)) out[s.name] = s.default_value;
     return Params(out);
 }
 

@@ -12,7 +12,8 @@ namespace pcb {
 
 using json = nlohmann::json;
 
-enum class ParamType { boolean, integer, real, string };
+/// `scalar`: only the wildcard spec (extra_params): a bool, int, real or string.
+enum class ParamType { boolean, integer, real, string, scalar };
 const char* to_string(ParamType t);
 
 /// Allowed values of one parameter.
@@ -52,7 +53,22 @@ ParamSpec param(std::string name, const char* def, Constraint c, std::string doc
 /// silently convert to the bool overload.
 ParamSpec param(std::string name, const char* def, std::string doc) = delete;
 
-/// Resolved parameters: every declared name present, typed and in range.
+/// The wildcard spec, named "*": a method whose spec list holds it accepts parameters of any
+/// other name that is an identifier ([A-Za-z_][A-Za-z0-9_]*) with a scalar value (bool, int,
+/// real or string; not null, an object or a list). Such extras are kept as given (an integer
+/// stays an integer, a real a real), can be varied by grid, zip and sweep like declared ones,
+/// appear in the stage's axes and enter the run id; a name the manifest does not give is simply
+/// absent (the wildcard has no default). `doc` says what the method does with them (`pcbench
+/// list` prints it as "* (scalar, ...)").
+ParamSpec extra_params(std::string doc);
+inline bool is_wildcard(const ParamSpec& spec) { return spec.name == "*"; }
+
+/// The spec that governs parameter `name`: the one of that name, else the wildcard when the list
+/// has one and `name` is an identifier, else null.
+const ParamSpec* find_param(const std::vector<ParamSpec>& specs, const std::string& name);
+
+/// Resolved parameters: every declared name present, typed and in range (plus the extras a
+/// wildcard spec let through).
 class Params {
 public:
     Params() = default;
@@ -70,7 +86,8 @@ private:
 
 /// Validates `given` (a JSON object) against `specs`, fills defaults, and returns the full set.
 /// Throws pcb::ManifestError "<where>/<name>: <what was expected>" for an unknown name
-/// (listing the known ones), a wrong type or an out-of-range value.
+/// (listing the known ones), a wrong type or an out-of-range value. Names not declared are
+/// accepted when `specs` holds extra_params() (see there).
 Params resolve_params(const std::vector<ParamSpec>& specs, const json& given,
                       const std::string& where);
 

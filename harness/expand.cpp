@@ -6,10 +6,9 @@ namespace pcb::detail {
 
 namespace {
 
+// The declared spec of that name, or the wildcard (extra_params) of a method that has one.
 const ParamSpec* find_spec(const std::vector<ParamSpec>& specs, const std::string& name) {
-    for (const auto& s : specs)
-        if (s.name == name) return &s;
-    return nullptr;
+    return find_param(specs, name);
 }
 
 // Validates {"name": [v0, v1, ...]} of grid or zip; returns name -> normalised values.

@@ -6,6 +6,7 @@
 
 #include "core/error.hpp"
 #include "core/hash.hpp"
+#include "core/process.hpp"
 #include "metrics/cache.hpp"
 #include "metrics/keypoint_select.hpp"
 
@@ -112,6 +113,8 @@ public:
                     align(s);
                     break;
             }
+        } catch (const ProcessError& e) {  // keeps its type: the runner records the process
+            throw e.with_prefix("stage '" + s.stage + "' (" + s.method + "): ");
         } catch (const std::exception& e) {
             throw Error("stage '" + s.stage + "' (" + s.method + "): " + e.what());
         }

@@ -7,6 +7,7 @@
 #include <thread>
 
 #include "core/error.hpp"
+#include "core/process.hpp"
 #include "harness/pipeline.hpp"
 #include "harness/progress.hpp"
 #include "harness/provenance.hpp"
@@ -140,6 +141,14 @@ ojson execute_with(const Plan& plan, const Run& run, int threads, DatasetCache& 
         std::shared_ptr<const DatasetItem> item = cache.get(run);
         record["timings_s"]["dataset"] = seconds_since(t0);
         run_pipeline(plan, run, *item, threads, record);
+    } catch (const ProcessError& e) {
+        // An external method's command (methods/external): what it printed goes into the record;
+        // a timeout has its own status (rerun on resume like any status other than ok).
+        record["status"] = e.timed_out() ? "timeout" : "failed";
+        record["error"] = e.what();
+        record["process"] = {{"command", e.command()},    {"exit_status", e.exit_status()},
+                             {"signal", e.signal()},      {"timed_out", e.timed_out()},
+                             {"stdout", e.stdout_tail()}, {"stderr", e.stderr_tail()}};
     } catch (const std::exception& e) {
         record["status"] = "failed";
         record["error"] = e.what();

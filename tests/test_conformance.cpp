@@ -47,12 +47,35 @@ Params defaults(const std::vector<ParamSpec>& specs) {
     return resolve_params(specs, json::object(), "defaults");
 }
 
+// The external methods (methods/external/) have no default command: here they run the test
+// scripts of tests/data/external/ (pure python3), every other parameter at its default. The
+// scripts are deterministic in {seed}; the filter's keeps every field (ASCII PLY in and out).
+json conformance_given(const std::string& method) {
+    const std::string py =
+        "/usr/bin/python3 " + std::string(PCB_SOURCE_DIR) + "/tests/data/external/";
+    static const std::map<std::string, json> given = {
+        {"external_filter",
+         {{"command", py + "every_second.py {input} {output}"}, {"output_format", "ply"}}},
+        {"external_upsampler",
+         {{"command", py + "upsample_jitter.py {input} {output} {ratio} {seed}"}}},
+        {"external_detector", {{"command", py + "top_z.py {input} {output} indices 40"}}},
+        {"external_descriptor",
+         {{"command", py + "centroid_descriptor.py {input} {keypoints} {output}"}}},
+    };
+    const auto it = given.find(method);
+    return it == given.end() ? json::object() : it->second;
+}
+
+Params defaults(const MethodInfo& info) {
+    return resolve_params(info.params, conformance_given(info.name), "defaults");
+}
+
 Context ctx_with(int threads) { return Context{123, threads}; }
 
 void check_cloud_stage(const MethodInfo& info, const Cloud& in) {
     Context c1 = ctx_with(1), c2 = ctx_with(2);
-    const Cloud a = info.make_cloud_stage(defaults(info.params))->apply(in, c1);
-    const Cloud b = info.make_cloud_stage(defaults(info.params))->apply(in, c2);
+    const Cloud a = info.make_cloud_stage(defaults(info))->apply(in, c1);
+    const Cloud b = info.make_cloud_stage(defaults(info))->apply(in, c2);
     EXPECT_NO_THROW(a.check(info.name));
     EXPECT_TRUE(same(a, b)) << "two runs with the same seed differ";
     for (const auto& p : a.points) ASSERT_TRUE(p.allFinite());
@@ -65,8 +88,8 @@ void check_cloud_stage(const MethodInfo& info, const Cloud& in) {
 
 void check_detector(const MethodInfo& info, const Cloud& in) {
     Context c1 = ctx_with(1), c2 = ctx_with(2);
-    const Keypoints a = info.make_detector(defaults(info.params))->detect(in, c1);
-    const Keypoints b = info.make_detector(defaults(info.params))->detect(in, c2);
+    const Keypoints a = info.make_detector(defaults(info))->detect(in, c1);
+    const Keypoints b = info.make_detector(defaults(info))->detect(in, c2);
     EXPECT_EQ(a.points, b.points) << "two runs with the same seed differ";
     EXPECT_EQ(a.source_index, b.source_index);
     EXPECT_EQ(a.response, b.response);
@@ -103,13 +126,13 @@ void check_descriptor(const MethodInfo& info, const Cloud& in) {
     Context c1 = ctx_with(1), c2 = ctx_with(2);
     Features a, b;
     try {
-        a = info.make_descriptor(defaults(info.params))->describe(in, kp, c1);
+        a = info.make_descriptor(defaults(info))->describe(in, kp, c1);
     } catch (const Error& e) {  // a colour descriptor may refuse a cloud without colours
         const std::string what = e.what();
         EXPECT_TRUE(!in.has_colors() && what.find("colour") != std::string::npos) << what;
         return;
     }
-    b = info.make_descriptor(defaults(info.params))->describe(in, kp, c2);
+    b = info.make_descriptor(defaults(info))->describe(in, kp, c2);
     EXPECT_GT(a.dim, 0);
     EXPECT_EQ(a.size(), kp.size()) << "one row per keypoint";
     EXPECT_TRUE(same_bits(a, b)) << "two runs with the same seed differ";
@@ -129,9 +152,9 @@ void check_aligner(const MethodInfo& info, const Cloud& in) {
     const View target{&in, &ka, &f}, source{&b, &kb, &f};
     Context c1 = ctx_with(1), c2 = ctx_with(2);
     const Alignment x =
-        info.make_aligner(defaults(info.params))->align(source, target, Pose::Identity(), c1);
+        info.make_aligner(defaults(info))->align(source, target, Pose::Identity(), c1);
     const Alignment y =
-        info.make_aligner(defaults(info.params))->align(source, target, Pose::Identity(), c2);
+        info.make_aligner(defaults(info))->align(source, target, Pose::Identity(), c2);
     EXPECT_TRUE(x.T_target_source.matrix().allFinite());
     EXPECT_TRUE(x.T_target_source.isApprox(y.T_target_source, 0.0))
         << "two runs with the same seed differ";
@@ -149,6 +172,7 @@ TEST(Conformance, EveryMethodRunsAndIsDeterministic) {
         EXPECT_FALSE(info.doc.empty());
         for (const auto& p : info.params) {
             EXPECT_FALSE(p.doc.empty()) << p.name;
+            if (is_wildcard(p)) continue;  // extra_params: no default (absent unless given)
             json v = p.default_value;
             EXPECT_EQ(p.check(v), "") << "default of " << p.name << " violates its own constraint";
         }
@@ -170,7 +194,7 @@ TEST(Conformance, EveryCloudStageDetectorAndDescriptorRefusesAnEmptyCloudByName)
         SCOPED_TRACE(name);
         Context ctx{5, 1};
         try {
-            const Params p = defaults(info.params);
+            const Params p = defaults(info);
             if (info.make_cloud_stage) info.make_cloud_stage(p)->apply(Cloud{}, ctx);
             if (info.make_detector) info.make_detector(p)->detect(Cloud{}, ctx);
             if (info.make_descriptor) info.make_descriptor(p)->describe(Cloud{}, Keypoints{}, ctx);
