@@ -2,11 +2,13 @@
 
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <optional>
 
 #include "core/error.hpp"
 #include "core/hash.hpp"
 #include "core/process.hpp"
+#include "harness/stage_cache.hpp"
 #include "metrics/cache.hpp"
 #include "metrics/keypoint_select.hpp"
 
@@ -46,10 +48,11 @@ struct ViewState {
 
 // The fixed-count protocol (METRICS.md) on a detector's output, from its `keypoints` and
 // `keypoint_order` parameters (registry fixed_count_params()).
+// Its counts go into `counts` by name only (the caller adds the view suffix and the stage).
 Keypoints fixed_count(const StageConfig& s, Keypoints detected, const Cloud& cloud, uint64_t seed,
-                      const std::string& suffix, ojson& counts) {
+                      ojson& counts) {
     const int64_t k = s.params.integer("keypoints");
-    counts["keypoints_detected" + suffix + "." + s.stage] = detected.size();
+    counts["keypoints_detected"] = detected.size();
     for (const size_t n : {detected.source_index.size(), detected.response.size()})
         if (n != 0 && n != detected.size())
             throw Error("the detector returned " + std::to_string(detected.size()) +
@@ -58,7 +61,7 @@ Keypoints fixed_count(const StageConfig& s, Keypoints detected, const Cloud& clo
     if (k == 0) return detected;
     FixedCount fc = select_fixed_count(detected, cloud, static_cast<size_t>(k), seed,
                                        s.params.str("keypoint_order") == "random");
-    counts["keypoints_padded" + suffix + "." + s.stage] = fc.padded;
+    counts["keypoints_padded"] = fc.padded;
     return std::move(fc.keypoints);
 }
 
@@ -82,21 +85,18 @@ void drop_undefined(Keypoints& kp, Features& f) {
 
 class Chain {
 public:
-    Chain(const Run& run, const DatasetItem& item, int threads, ojson& record)
-        : run_(run), item_(item), threads_(threads), record_(record) {
+    Chain(const Run& run, const DatasetItem& item, int threads, ojson& record, StageCache* cache)
+        : run_(run), item_(item), threads_(threads), record_(record), cache_(cache) {
         a_.cloud = item.input;
         if (item.is_pair()) b_.cloud = *item.input_b;
         // A view pair's B has its own data seed; an intrinsic pair's B (one item) derives one.
-        seed_b_ = run.dataset.is_view_pair() ? run.data_seed_b : derive_seed(run.data_seed, "/b");
+        seed_b_ = view_b_seed(run);
     }
 
     void stage(const StageConfig& s) {
         const auto t0 = Clock::now();
-        chain_key_ += json{{"stage", s.stage},
-                           {"method", s.method},
-                           {"version", s.info->version},
-                           {"params", s.params.values()}}
-                          .dump();
+        chain_key_ += stage_chain_entry(s);
+        cached_s_ = -1.0;
         try {
             switch (s.info->kind) {
                 case StageKind::filter:
@@ -118,7 +118,9 @@ public:
         } catch (const std::exception& e) {
             throw Error("stage '" + s.stage + "' (" + s.method + "): " + e.what());
         }
-        stage_time_s[s.stage] = seconds_since(t0);
+        // A cloud stage or detector reports its own calls' time (also when the output came from
+        // the stage cache); the others the whole stage.
+        stage_time_s[s.stage] = cached_s_ >= 0.0 ? cached_s_ : seconds_since(t0);
         record_["timings_s"][s.stage] = stage_time_s[s.stage];
     }
 
@@ -146,15 +148,39 @@ private:
             record_["counts"][name + suffix(view_b) + "." + s.stage] = value;
     }
 
+    // One view's output of a cloud stage or detector: from the stage cache when the plan has one
+    // (the same view and stages up to this one give the same output), else computed; its counts
+    // are written to the record as the stage would have, and its time added to the stage's.
+    StageCache::Ptr on_view(const StageConfig& s, bool vb,
+                            const std::function<StageOutput()>& make) {
+        StageCache::Ptr out =
+            cache_ ? cache_->get(stage_cache_key(vb ? seed_b_ : run_.data_seed, chain_key_), make)
+                   : std::make_shared<const StageOutput>(make());
+        for (const auto& [name, value] : out->counts)
+            record_["counts"][name + suffix(vb) + "." + s.stage] = value;
+        cached_s_ = std::max(0.0, cached_s_) + out->seconds;
+        return out;
+    }
+    static void keep_counts(const Context& ctx, StageOutput& o) {
+        for (const auto& [name, value] : ctx.counts) o.counts.emplace_back(name, value);
+    }
+
     void cloud_stage(const StageConfig& s) {
         auto stage = s.info->make_cloud_stage(s.params);
         for (ViewState* v : views()) {
             const bool vb = v == &b_;
-            Context ctx = context(s, vb);
-            v->cloud = stage->apply(v->cloud, ctx);
-            copy_counts(ctx, s, vb);
-            v->cloud.check("stage '" + s.stage + "' (" + s.method + ") output" +
-                           (vb ? " for view B" : ""));
+            const StageCache::Ptr out = on_view(s, vb, [&] {
+                StageOutput o;
+                Context ctx = context(s, vb);
+                const auto t0 = Clock::now();
+                o.cloud = stage->apply(v->cloud, ctx);
+                o.seconds = seconds_since(t0);
+                keep_counts(ctx, o);
+                o.cloud.check("stage '" + s.stage + "' (" + s.method + ") output" +
+                              (vb ? " for view B" : ""));
+                return o;
+            });
+            v->cloud = out->cloud;
             record_["counts"][(vb ? "points_b." : "points.") + s.stage] = v->cloud.size();
         }
     }
@@ -163,11 +189,20 @@ private:
         auto detector = s.info->make_detector(s.params);
         for (ViewState* v : views()) {
             const bool vb = v == &b_;
-            Context ctx = context(s, vb);
-            Keypoints kp = detector->detect(v->cloud, ctx);
-            copy_counts(ctx, s, vb);
-            v->keypoints = fixed_count(s, std::move(kp), v->cloud, seed_for(vb, "/fixed"),
-                                       suffix(vb), record_["counts"]);
+            const StageCache::Ptr out = on_view(s, vb, [&] {
+                StageOutput o;
+                Context ctx = context(s, vb);
+                const auto t0 = Clock::now();
+                Keypoints kp = detector->detect(v->cloud, ctx);
+                o.seconds = seconds_since(t0);
+                keep_counts(ctx, o);
+                ojson c = ojson::object();
+                o.keypoints = fixed_count(s, std::move(kp), v->cloud, seed_for(vb, "/fixed"), c);
+                for (const auto& [name, value] : c.items())
+                    o.counts.emplace_back(name, value.get<double>());
+                return o;
+            });
+            v->keypoints = *out->keypoints;
             record_["counts"]["keypoints" + suffix(vb) + "." + s.stage] = v->keypoints->size();
         }
     }
@@ -214,6 +249,8 @@ private:
     const DatasetItem& item_;
     int threads_;
     ojson& record_;
+    StageCache* cache_;
+    double cached_s_ = -1.0;  // this stage's time from its per-view calls (cloud stages, detectors)
     ViewState a_, b_;
     std::optional<Alignment> alignment_;
     uint64_t seed_b_ = 0;
@@ -241,12 +278,12 @@ void compute_metrics(const Plan& plan, MetricInput& in, ojson& record) {
 }  // namespace
 
 void run_pipeline(const Plan& plan, const Run& run, const DatasetItem& item, int threads,
-                  ojson& record) {
+                  ojson& record, StageCache* cache) {
     if (item.is_pair() && !item.T_ab)
         throw Error("dataset item '" + item.id + "' is a pair without its pose T_ab");
     record["counts"]["points_in"] = item.input.size();
     if (item.is_pair()) record["counts"]["points_in_b"] = item.input_b->size();
-    Chain chain(run, item, threads, record);
+    Chain chain(run, item, threads, record, cache);
     for (const auto& s : run.stages) chain.stage(s);
     record["counts"]["points_out"] = chain.a().cloud.size();
 

@@ -8,10 +8,14 @@
 
 namespace pcb {
 
+class StageCache;
+
 /// Runs `run`'s stages on `item` and its metrics, filling record's timings_s, counts, metrics
-/// and pool_stats. Throws pcb::Error naming the stage or metric that failed.
+/// and pool_stats. Throws pcb::Error naming the stage or metric that failed. With `cache`, cloud
+/// stage and detector outputs come from (and go to) that plan-wide cache (harness/stage_cache.hpp);
+/// the record is the same either way.
 void run_pipeline(const Plan& plan, const Run& run, const DatasetItem& item, int threads,
-                  ojson& record);
+                  ojson& record, StageCache* cache = nullptr);
 
 /// The rank of a stage kind in a chain: cloud stages 0, detector 1, descriptor 2, aligner 3.
 int chain_rank(StageKind kind);

@@ -11,6 +11,7 @@
 #include "harness/pipeline.hpp"
 #include "harness/progress.hpp"
 #include "harness/provenance.hpp"
+#include "harness/stage_cache.hpp"
 #include "harness/store.hpp"
 
 namespace pcb {
@@ -133,14 +134,15 @@ int shard_of(const std::string& run_id, int shard_count) {
 }
 
 namespace {
-ojson execute_with(const Plan& plan, const Run& run, int threads, DatasetCache& cache) {
+ojson execute_with(const Plan& plan, const Run& run, int threads, DatasetCache& cache,
+                   StageCache* stages = nullptr) {
     const std::string start = utc_now_iso();
     ojson record = base_record(plan, run);
     try {
         const auto t0 = Clock::now();
         std::shared_ptr<const DatasetItem> item = cache.get(run);
         record["timings_s"]["dataset"] = seconds_since(t0);
-        run_pipeline(plan, run, *item, threads, record);
+        run_pipeline(plan, run, *item, threads, record, stages);
     } catch (const ProcessError& e) {
         // An external method's command (methods/external): what it printed goes into the record;
         // a timeout has its own status (rerun on resume like any status other than ok).
@@ -183,6 +185,9 @@ RunSummary run_plan(const Plan& plan, const RunOptions& opt) {
         todo.push_back(&r);
     }
     DatasetCache cache(todo);
+    StageCache stages;  // one GNG network per view for every later stage of the table, ...
+    for (const Run* r : todo)
+        for (const auto& k : stage_cache_keys(*r)) stages.expect(k);
     Progress progress(todo.size(), summary.skipped, opt.progress);
     std::atomic<size_t> next{0};
     std::mutex count_mutex;
@@ -190,8 +195,9 @@ RunSummary run_plan(const Plan& plan, const RunOptions& opt) {
         for (size_t i = next++; i < todo.size(); i = next++) {
             const Run& run = *todo[i];
             const auto t0 = Clock::now();
-            ojson record = execute_with(plan, run, opt.threads, cache);
+            ojson record = execute_with(plan, run, opt.threads, cache, &stages);
             cache.release(run);
+            for (const auto& k : stage_cache_keys(run)) stages.release(k);
             bool ok = record["status"] == "ok";
             std::string error = ok ? "" : record["error"].get<std::string>();
             try {

@@ -1,0 +1,119 @@
+#include "harness/stage_cache.hpp"
+
+#include "core/hash.hpp"
+
+namespace pcb {
+
+namespace {
+constexpr double kKeepAboveSeconds = 0.02;
+}
+
+size_t StageOutput::bytes() const {
+    size_t b = sizeof(StageOutput) + cloud.points.size() * sizeof(Vec3f) +
+               cloud.normals.size() * sizeof(Vec3f) + cloud.colors.size() * sizeof(Rgb8) +
+               cloud.intensity.size() * sizeof(float);
+    if (keypoints) b += keypoints->size() * (sizeof(Vec3f) + sizeof(int64_t) + sizeof(float));
+    for (const auto& [name, v] : counts) b += name.size() + sizeof(v) + 32;
+    return b;
+}
+
+StageCache::StageCache(size_t budget_bytes) : budget_(budget_bytes) {}
+
+void StageCache::expect(const std::string& key) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ++slots_[key].uses;
+}
+
+void StageCache::release(const std::string& key) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    auto it = slots_.find(key);
+    if (it == slots_.end() || it->second.uses == 0) return;
+    if (--it->second.uses > 0) return;
+    forget(key);
+}
+
+StageCache::Ptr StageCache::get(const std::string& key, const std::function<StageOutput()>& make) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    if (auto it = slots_.find(key); it != slots_.end() && it->second.value) {
+        const std::shared_future<Ptr> f = *it->second.value;
+        lock.unlock();
+        return f.get();  // computed, or being computed by another run
+    }
+    std::promise<Ptr> promise;
+    slots_[key].value = promise.get_future().share();
+    ++computed_;
+    lock.unlock();
+    Ptr out;
+    try {
+        out = std::make_shared<const StageOutput>(make());
+    } catch (...) {
+        promise.set_exception(std::current_exception());
+        lock.lock();
+        forget(key);
+        throw;
+    }
+    promise.set_value(out);
+    lock.lock();
+    auto it = slots_.find(key);
+    if (it == slots_.end()) return out;  // a key nobody announced
+    const size_t b = out->bytes();
+    // Kept only when another run will ask, it was not cheap, and it fits the budget.
+    if (it->second.uses > 1 && out->seconds >= kKeepAboveSeconds && bytes_ + b <= budget_) {
+        it->second.bytes = b;
+        bytes_ += b;
+    } else {
+        forget(key);
+    }
+    return out;
+}
+
+void StageCache::forget(const std::string& key) {
+    auto it = slots_.find(key);
+    if (it == slots_.end()) return;
+    it->second.value.reset();
+    bytes_ -= it->second.bytes;
+    it->second.bytes = 0;
+    if (it->second.uses == 0) slots_.erase(it);
+}
+
+size_t StageCache::computed() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return computed_;
+}
+
+size_t StageCache::kept_bytes() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return bytes_;
+}
+
+std::string stage_chain_entry(const StageConfig& s) {
+    return json{{"stage", s.stage},
+                {"method", s.method},
+                {"version", s.info->version},
+                {"params", s.params.values()}}
+        .dump();
+}
+
+std::string stage_cache_key(uint64_t view_seed, const std::string& chain_key) {
+    return std::to_string(view_seed) + "|" + chain_key;
+}
+
+uint64_t view_b_seed(const Run& run) {
+    return run.dataset.is_view_pair() ? run.data_seed_b : derive_seed(run.data_seed, "/b");
+}
+
+std::vector<std::string> stage_cache_keys(const Run& run) {
+    std::vector<std::string> keys;
+    std::string chain;
+    for (const auto& s : run.stages) {
+        chain += stage_chain_entry(s);
+        const StageKind k = s.info->kind;
+        if (k != StageKind::filter && k != StageKind::upsampler && k != StageKind::detector)
+            break;  // descriptors and aligners are not cached, nor anything after them
+        keys.push_back(stage_cache_key(run.data_seed, chain));
+        keys.push_back(stage_cache_key(view_b_seed(run), chain));
+    }
+    return keys;
+}
+
+}  // namespace pcb

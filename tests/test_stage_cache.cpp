@@ -1,0 +1,156 @@
+// Stage-output cache (harness/stage_cache): the cache itself (one computation for concurrent
+// askers, kept only while another run will ask, errors reach every asker and are not kept, the
+// byte budget), and end to end: a sweep over view pairs with a slow counting filter computes the
+// filter once per distinct view (a scan shared by two pairs included) with --jobs 1 and 2, and
+// every record equals the one computed run by run without the cache.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <thread>
+
+#include "core/error.hpp"
+#include "core/random.hpp"
+#include "core/registry.hpp"
+#include "harness/manifest.hpp"
+#include "harness/runner.hpp"
+#include "harness/stage_cache.hpp"
+#include "harness/store.hpp"
+#include "test_util.hpp"
+
+namespace pcb {
+
+std::atomic<int> g_slow_calls{0};
+
+namespace {
+
+// Seeded jitter that takes 25 ms (so the cache keeps it) and counts its calls.
+struct SlowJitter final : CloudStage {
+    explicit SlowJitter(const Params&) {}
+    Cloud apply(const Cloud& in, Context& ctx) const override {
+        if (in.empty()) throw Error("test_slow_jitter: empty input cloud");
+        ++g_slow_calls;
+        std::this_thread::sleep_for(std::chrono::milliseconds(25));
+        auto rng = ctx.rng();
+        Cloud out = in;
+        for (auto& p : out.points) p += Vec3f::Constant(static_cast<float>(0.01 * normal01(rng)));
+        ctx.counts["jittered"] = static_cast<double>(out.size());
+        return out;
+    }
+};
+PCB_REGISTER_FILTER("test_slow_jitter", SlowJitter, 1,
+                    "tests only: seeded jitter that sleeps 25 ms and counts its calls");
+
+StageOutput slow_output(double seconds) {
+    StageOutput o;
+    o.cloud.points.assign(10, Vec3f::Zero());
+    o.seconds = seconds;
+    return o;
+}
+
+TEST(StageCache, ComputesOnceForConcurrentAskersAndKeepsWhileNeeded) {
+    StageCache cache;
+    for (int i = 0; i < 5; ++i) cache.expect("k");
+    std::atomic<int> makes{0};
+    auto make = [&] {
+        ++makes;
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+        return slow_output(0.05);
+    };
+    std::vector<std::thread> pool;
+    std::vector<StageCache::Ptr> got(4);
+    for (int t = 0; t < 4; ++t) pool.emplace_back([&, t] { got[t] = cache.get("k", make); });
+    for (auto& t : pool) t.join();
+    EXPECT_EQ(makes.load(), 1);
+    for (const auto& p : got) EXPECT_EQ(p.get(), got[0].get());
+    EXPECT_GT(cache.kept_bytes(), 0u);
+    for (int i = 0; i < 4; ++i) cache.release("k");
+    EXPECT_GT(cache.kept_bytes(), 0u) << "one run still to come";
+    EXPECT_EQ(cache.get("k", make).get(), got[0].get());
+    cache.release("k");
+    EXPECT_EQ(cache.kept_bytes(), 0u) << "nobody left to ask";
+    EXPECT_EQ(cache.computed(), 1u);
+}
+
+TEST(StageCache, DoesNotKeepCheapErrorsOverBudgetOrLastUse) {
+    StageCache cache(1000);
+    for (int i = 0; i < 3; ++i) cache.expect("cheap"), cache.expect("big"), cache.expect("bad");
+    cache.expect("once");
+    int makes = 0;
+    cache.get("cheap", [&] { return ++makes, slow_output(0.001); });
+    cache.get("cheap", [&] { return ++makes, slow_output(0.001); });
+    EXPECT_EQ(makes, 2) << "under 20 ms: recomputed";
+    auto big = [&] {
+        ++makes;
+        StageOutput o = slow_output(1.0);
+        o.cloud.points.assign(1000, Vec3f::Zero());  // 12 kB > budget
+        return o;
+    };
+    cache.get("big", big), cache.get("big", big);
+    EXPECT_EQ(makes, 4) << "over the budget: recomputed";
+    cache.get("once", [&] { return ++makes, slow_output(1.0); });
+    EXPECT_EQ(cache.kept_bytes(), 0u) << "the only run that asks: not kept";
+    for (int i = 0; i < 2; ++i)
+        EXPECT_THROW(cache.get("bad", [&]() -> StageOutput { ++makes, throw Error("boom"); }),
+                     Error);
+    EXPECT_EQ(makes, 7) << "an error is not kept";
+}
+
+Plan plan_in(const test::TempDir& dir, const std::string& text) {
+    test::write_text(dir.file("m.json"), text);
+    return load_plan(dir.file("m.json"));
+}
+
+ojson comparable(ojson r) {
+    r.erase("provenance");
+    r.erase("timings_s");
+    for (auto it = r["metrics"].begin(); it != r["metrics"].end();)
+        it = it.key().rfind("time_s", 0) == 0 ? r["metrics"].erase(it) : std::next(it);
+    return r;
+}
+
+// 4 scans, pairs of neighbours (3 pairs; scans 1 and 2 are in two pairs each: 4 distinct
+// views in 6 view slots), the slow filter, then a voxel grid, then two detectors, swept over
+// two keypoint counts: 12 runs.
+const char* kManifest = R"({"name": "stage_cache_test", "seed": 9,
+  "dataset": {"generator": "lidar_street", "params": {"scans": 4, "spacing_m": 3.0},
+              "pairs": {"gap": 1}},
+  "stages": {
+    "jitter": [{"method": "test_slow_jitter"}],
+    "voxel": [{"method": "voxel_grid", "params": {"leaf_m": 0.4}}],
+    "detector": [{"method": "random"}, {"method": "uniform", "params": {"leaf_m": 2.0}}]
+  },
+  "sweep": {"detector.keypoints": [32, 64]},
+  "metrics": ["repeatability", "points_out"]})";
+
+TEST(StageCache, OneComputationPerViewAndTheSameRecords) {
+    test::TempDir dir;
+    const Plan plan = plan_in(dir, kManifest);
+    ASSERT_EQ(plan.runs.size(), 12u);
+    std::vector<ojson> reference;
+    g_slow_calls = 0;
+    for (const auto& r : plan.runs) reference.push_back(comparable(execute_run(plan, r, 1)));
+    EXPECT_EQ(g_slow_calls.load(), 24) << "without the cache: two views per run";
+    for (const auto& r : reference) ASSERT_EQ(r["status"], "ok") << r.dump();
+    for (int jobs : {1, 2}) {
+        SCOPED_TRACE(jobs);
+        g_slow_calls = 0;
+        RunOptions opt;
+        opt.out_dir = dir.file("out" + std::to_string(jobs));
+        opt.jobs = jobs;
+        opt.progress = false;
+        const RunSummary s = run_plan(plan, opt);
+        EXPECT_EQ(s.ok, 12u);
+        EXPECT_EQ(g_slow_calls.load(), 4) << "one per distinct scan";
+        const auto stored = load_records(opt.out_dir, false);
+        for (size_t i = 0; i < plan.runs.size(); ++i) {
+            const ojson got = comparable(stored.at(plan.runs[i].run_id));
+            EXPECT_EQ(got["metrics"], reference[i]["metrics"]) << plan.runs[i].run_id;
+            EXPECT_EQ(got["counts"], reference[i]["counts"]) << plan.runs[i].run_id;
+            EXPECT_EQ(got, reference[i]);
+        }
+    }
+}
+
+}  // namespace
+}  // namespace pcb
