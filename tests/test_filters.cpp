@@ -332,3 +332,43 @@ TEST(VoxelGridAndEveryOtherFilter, KeepFieldsAndRefuseEmptyInput) {
 
 }  // namespace
 }  // namespace pcb
+
+namespace pcb {
+namespace {
+
+// normals_pcl: on a clean unit sphere the normals are radial (analytic), turned towards the
+// viewpoint (the origin: inwards; outside: the near side outwards); other fields are kept and
+// existing normals replaced; an isolated point is dropped or kept with a NaN normal.
+TEST(NormalsPcl, RadialOnASphereTowardsTheViewpointAndDropsIsolatedPoints) {
+    Cloud in = shell(4000, 77, 2 | 4);  // colours and intensity, no normals
+    for (auto& p : in.points) p.normalize();
+    const Cloud out = run("normals_pcl", {{"radius_m", 0.15}}, in, 2);
+    ASSERT_EQ(out.size(), in.size());
+    ASSERT_TRUE(out.has_normals() && out.has_colors() && out.has_intensity());
+    double worst = 0;
+    for (size_t i = 0; i < out.size(); ++i) {
+        EXPECT_EQ(out.colors[i], in.colors[i]);
+        const Vec3f radial = out.points[i].normalized();
+        EXPECT_LT(out.normals[i].dot(radial), 0.f) << "faces the viewpoint at the origin";
+        worst = std::max(worst,
+                         std::acos(std::min(1.0, double(std::fabs(out.normals[i].dot(radial))))));
+    }
+    EXPECT_LT(worst * 180.0 / M_PI, 5.0);  // measured 3.7: a random cap is not symmetric
+    const Cloud outside = run("normals_pcl", {{"radius_m", 0.15}, {"viewpoint_z_m", 10.0}}, in, 1);
+    for (size_t i = 0; i < outside.size(); ++i)
+        if (outside.points[i].z() > 0.5f) {
+            EXPECT_GT(outside.normals[i].dot(outside.points[i]), 0.f) << i;
+        }
+    Cloud with = shell(500, 5, 1);  // normals that are replaced
+    EXPECT_TRUE(identical(run("normals_pcl", json::object(), with, 1),
+                          run("normals_pcl", json::object(), with, 3)));
+    with.points.emplace_back(9.f, 9.f, 9.f), with.normals.emplace_back(1.f, 0.f, 0.f);
+    const Cloud dropped = run("normals_pcl", {{"radius_m", 0.3}}, with);
+    EXPECT_EQ(dropped.size(), with.size() - 1);
+    const Cloud kept = run("normals_pcl", {{"radius_m", 0.3}, {"undefined", "keep"}}, with);
+    ASSERT_EQ(kept.size(), with.size());
+    EXPECT_FALSE(kept.normals.back().allFinite());
+}
+
+}  // namespace
+}  // namespace pcb
