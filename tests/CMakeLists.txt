@@ -15,4 +15,7 @@ find_program(SYSTEM_PYTHON3 /usr/bin/python3)
 if(SYSTEM_PYTHON3)
   add_test(NAME plot_py COMMAND ${SYSTEM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_plot.py
            $<TARGET_FILE:pcbench> ${CMAKE_SOURCE_DIR})
+  add_test(NAME ci_gate_py COMMAND ${SYSTEM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_ci_gate.py
+           $<TARGET_FILE:pcbench> ${CMAKE_SOURCE_DIR})
+  set_tests_properties(ci_gate_py PROPERTIES TIMEOUT 600)
 endif()
