@@ -26,9 +26,7 @@ namespace {
 using test::TempDir;
 using Clock = std::chrono::steady_clock;
 
-std::string py(const std::string& script) {
-    return "/usr/bin/python3 " + std::string(PCB_SOURCE_DIR) + "/tests/data/external/" + script;
-}
+using test::py;
 
 Params params_of(const std::string& method, const json& given) {
     const MethodInfo* info = Registry::get().method(method);

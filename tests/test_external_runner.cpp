@@ -16,9 +16,7 @@ namespace {
 
 using test::TempDir;
 
-std::string py(const std::string& script) {
-    return "/usr/bin/python3 " + std::string(PCB_SOURCE_DIR) + "/tests/data/external/" + script;
-}
+using test::py;
 
 // `stages` is the JSON of the manifest's stages object; the dataset is a 400-point bunny.
 std::string manifest(const std::string& stages, const std::string& extra = "") {

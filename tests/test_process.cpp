@@ -18,9 +18,7 @@ namespace {
 using test::TempDir;
 using Clock = std::chrono::steady_clock;
 
-std::string py(const std::string& script) {
-    return "/usr/bin/python3 " + std::string(PCB_SOURCE_DIR) + "/tests/data/external/" + script;
-}
+using test::py;
 
 bool contains(const std::string& s, const std::string& part) {
     return s.find(part) != std::string::npos;

@@ -44,14 +44,7 @@ Plan plan_in(const TempDir& dir, const std::string& text) {
     return load_plan(path);
 }
 
-// A record without what may differ between two executions of the same run.
-ojson comparable(ojson r) {
-    r.erase("provenance");
-    r.erase("timings_s");
-    for (auto it = r["metrics"].begin(); it != r["metrics"].end();)
-        it = it.key().rfind("time_s", 0) == 0 ? r["metrics"].erase(it) : std::next(it);
-    return r;
-}
+using test::comparable;
 
 TEST(Runner, RecordsFailuresAndResumes) {
     TempDir dir;

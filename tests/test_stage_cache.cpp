@@ -101,13 +101,7 @@ Plan plan_in(const test::TempDir& dir, const std::string& text) {
     return load_plan(dir.file("m.json"));
 }
 
-ojson comparable(ojson r) {
-    r.erase("provenance");
-    r.erase("timings_s");
-    for (auto it = r["metrics"].begin(); it != r["metrics"].end();)
-        it = it.key().rfind("time_s", 0) == 0 ? r["metrics"].erase(it) : std::next(it);
-    return r;
-}
+using test::comparable;
 
 // 4 scans, pairs of neighbours (3 pairs; scans 1 and 2 are in two pairs each: 4 distinct
 // views in 6 view slots), the slow filter, then a voxel grid, then two detectors, swept over

@@ -5,10 +5,26 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
 namespace pcb::test {
+
+/// `/usr/bin/python3 <source>/tests/data/external/<script>`: the external-method test scripts.
+inline std::string py(const std::string& script) {
+    return "/usr/bin/python3 " + std::string(PCB_SOURCE_DIR) + "/tests/data/external/" + script;
+}
+
+/// A run record without what may differ between two executions of the same run (provenance,
+/// timings, time_s metrics).
+inline nlohmann::ordered_json comparable(nlohmann::ordered_json r) {
+    r.erase("provenance");
+    r.erase("timings_s");
+    for (auto it = r["metrics"].begin(); it != r["metrics"].end();)
+        it = it.key().rfind("time_s", 0) == 0 ? r["metrics"].erase(it) : std::next(it);
+    return r;
+}
 
 /// A fresh empty folder under the system temp dir, removed by the destructor.
 struct TempDir {

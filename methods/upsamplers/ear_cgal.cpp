@@ -117,7 +117,8 @@ PCB_REGISTER_UPSAMPLER(
     param("sharpness_angle_deg", 30.0, in_range(0.0, 90.0),
           "CGAL sharpness_angle: larger keeps sharper edges (CGAL's default 30)", "deg"),
     param("edge_sensitivity", 1.0, in_range(0.0, 1.0),
-          "CGAL edge_sensitivity: larger puts more points near edges (CGAL's default 1)"),
+          "CGAL edge_sensitivity: larger puts more points near edges (CGAL's default 1; on "
+          "noisy inputs 1 can take minutes for 2048 points, 0 about a second)"),
     param("neighbor_radius_m", 0.0, at_least(0.0),
           "CGAL neighbor_radius; 0 (or below the average spacing) = 3 x the average spacing", "m"),
     param("normal_neighbors", 18, in_range(6, 200),
