@@ -99,7 +99,7 @@ TEST_F(CompareTest, BaselineIgnoresTimingAndSkipsFailedRuns) {
     EXPECT_EQ(b["policy"]["ignore"], ojson::parse(R"(["time_s", "time_s.*"])"));
     ASSERT_EQ(b["runs"].size(), 3u);
     EXPECT_FALSE(b["runs"].contains(id(1)));
-    EXPECT_EQ(b["runs"][id(0)]["label"], "noise 0.0 | raw");
+    EXPECT_EQ(b["runs"][id(0)]["label"], "noise 0.0 / bunny00 / raw");
     for (size_t i : {0, 2, 3}) {
         const ojson& m = b["runs"][id(i)]["metrics"];
         ojson expect;
@@ -129,7 +129,8 @@ TEST_F(CompareTest, LowerIsBetterWorsenedPastTolerance) {
     EXPECT_EQ(r.regressions, 1u);
     EXPECT_EQ(r.improvements, 0u);
     EXPECT_TRUE(md_has(r, "**REGRESSION**")) << r.markdown;
-    EXPECT_TRUE(md_has(r, "| " + id(2) + " | noise 0.01 | raw | chamfer_l1_avg | 3.0 | 3.001 |"))
+    EXPECT_TRUE(
+        md_has(r, "| " + id(2) + " | noise 0.01 / bunny00 / raw | chamfer_l1_avg | 3.0 | 3.001 |"))
         << r.markdown;
 }
 
