@@ -50,9 +50,9 @@ struct ViewState {
 // `keypoint_order` parameters (registry fixed_count_params()).
 // Its counts go into `counts` by name only (the caller adds the view suffix and the stage).
 Keypoints fixed_count(const StageConfig& s, Keypoints detected, const Cloud& cloud, uint64_t seed,
-                      ojson& counts) {
+                      std::vector<std::pair<std::string, double>>& counts) {
     const int64_t k = s.params.integer("keypoints");
-    counts["keypoints_detected"] = detected.size();
+    counts.emplace_back("keypoints_detected", static_cast<double>(detected.size()));
     for (const size_t n : {detected.source_index.size(), detected.response.size()})
         if (n != 0 && n != detected.size())
             throw Error("the detector returned " + std::to_string(detected.size()) +
@@ -61,7 +61,7 @@ Keypoints fixed_count(const StageConfig& s, Keypoints detected, const Cloud& clo
     if (k == 0) return detected;
     FixedCount fc = select_fixed_count(detected, cloud, static_cast<size_t>(k), seed,
                                        s.params.str("keypoint_order") == "random");
-    counts["keypoints_padded"] = fc.padded;
+    counts.emplace_back("keypoints_padded", static_cast<double>(fc.padded));
     return std::move(fc.keypoints);
 }
 
@@ -142,10 +142,15 @@ private:
     }
     std::vector<ViewState*> views() { return pair() ? std::vector{&a_, &b_} : std::vector{&a_}; }
     static std::string suffix(bool view_b) { return view_b ? "_b" : ""; }
-    // A stage's own counters (Context::counts) as counts."<name>[_b].<stage>".
-    void copy_counts(const Context& ctx, const StageConfig& s, bool view_b) {
-        for (const auto& [name, value] : ctx.counts)
+    // A stage's own counters (Context::counts, or a cached StageOutput's) as
+    // counts."<name>[_b].<stage>".
+    template <class Counts>
+    void copy_counts(const Counts& counts, const StageConfig& s, bool view_b) {
+        for (const auto& [name, value] : counts)
             record_["counts"][name + suffix(view_b) + "." + s.stage] = value;
+    }
+    void copy_counts(const Context& ctx, const StageConfig& s, bool view_b) {
+        copy_counts(ctx.counts, s, view_b);
     }
 
     // One view's output of a cloud stage or detector: from the stage cache when the plan has one
@@ -156,8 +161,7 @@ private:
         StageCache::Ptr out =
             cache_ ? cache_->get(stage_cache_key(vb ? seed_b_ : run_.data_seed, chain_key_), make)
                    : std::make_shared<const StageOutput>(make());
-        for (const auto& [name, value] : out->counts)
-            record_["counts"][name + suffix(vb) + "." + s.stage] = value;
+        copy_counts(out->counts, s, vb);
         cached_s_ = std::max(0.0, cached_s_) + out->seconds;
         return out;
     }
@@ -196,10 +200,8 @@ private:
                 Keypoints kp = detector->detect(v->cloud, ctx);
                 o.seconds = seconds_since(t0);
                 keep_counts(ctx, o);
-                ojson c = ojson::object();
-                o.keypoints = fixed_count(s, std::move(kp), v->cloud, seed_for(vb, "/fixed"), c);
-                for (const auto& [name, value] : c.items())
-                    o.counts.emplace_back(name, value.get<double>());
+                o.keypoints =
+                    fixed_count(s, std::move(kp), v->cloud, seed_for(vb, "/fixed"), o.counts);
                 return o;
             });
             v->keypoints = *out->keypoints;

@@ -13,6 +13,7 @@
 #include "core/error.hpp"
 #include "core/registry.hpp"
 #include "methods/common/normals.hpp"
+#include "methods/filters/filter_util.hpp"
 
 namespace pcb {
 namespace {
@@ -29,9 +30,7 @@ struct NormalsPcl final : CloudStage {
 
     Cloud apply(const Cloud& input, Context& ctx) const override {
         if (input.empty()) throw Error("normals_pcl: empty input cloud");
-        Cloud finite = input.empty_like(input.size());
-        for (size_t i = 0; i < input.size(); ++i)
-            if (input.points[i].allFinite()) finite.push_from(input, i);
+        const Cloud finite = finite_points(input);
         if (finite.empty()) throw Error("normals_pcl: no finite input point");
         const std::vector<Vec3f> normals = estimate_normals(finite, options, ctx.threads);
         Cloud out = finite.empty_like(finite.size());

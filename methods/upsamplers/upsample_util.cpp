@@ -27,17 +27,6 @@ size_t upsample_target(const Cloud& input, double ratio) {
     return std::max<size_t>(1, static_cast<size_t>(std::llround(ratio * static_cast<double>(n))));
 }
 
-Cloud finite_points(const Cloud& cloud, std::vector<size_t>* index) {
-    Cloud out = cloud.empty_like(cloud.size());
-    if (index) index->clear();
-    for (size_t i = 0; i < cloud.size(); ++i) {
-        if (!cloud.points[i].allFinite()) continue;
-        out.push_from(cloud, i);
-        if (index) index->push_back(i);
-    }
-    return out;
-}
-
 double mean_nn_spacing(const std::vector<Vec3f>& points, int threads) {
     if (points.size() < 2) return 0.0;
     const KdTree tree(points);

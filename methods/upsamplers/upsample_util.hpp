@@ -12,6 +12,7 @@
 #include "core/params.hpp"
 #include "core/stage.hpp"
 #include "core/types.hpp"
+#include "methods/filters/filter_util.hpp"  // finite_points
 
 namespace pcb {
 
@@ -23,9 +24,6 @@ size_t finite_count(const Cloud& cloud);
 
 /// round(ratio * finite_count(input)), at least 1 for a cloud with a finite point.
 size_t upsample_target(const Cloud& input, double ratio);
-
-/// The finite points of `cloud` and, in `index`, where each came from.
-Cloud finite_points(const Cloud& cloud, std::vector<size_t>* index = nullptr);
 
 /// Mean distance from each point to its nearest other point (k-d tree, double), the scale the
 /// upsamplers' automatic radii are multiples of. 0 for fewer than 2 points.
