@@ -146,14 +146,12 @@ ParamSpec extra_params(std::string doc) {
     return {"*", ParamType::scalar, json(), any(), std::move(doc), ""};
 }
 
-namespace {
 bool is_identifier(const std::string& name) {
     if (name.empty() || std::isdigit(static_cast<unsigned char>(name[0]))) return false;
     for (char c : name)
         if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_')) return false;
     return true;
 }
-}  // namespace
 
 const ParamSpec* find_param(const std::vector<ParamSpec>& specs, const std::string& name) {
     const ParamSpec* wildcard = nullptr;

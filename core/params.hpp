@@ -62,6 +62,8 @@ ParamSpec param(std::string name, const char* def, std::string doc) = delete;
 /// list` prints it as "* (scalar, ...)").
 ParamSpec extra_params(std::string doc);
 inline bool is_wildcard(const ParamSpec& spec) { return spec.name == "*"; }
+/// [A-Za-z_][A-Za-z0-9_]*: the names extra parameters (and command placeholders) may have.
+bool is_identifier(const std::string& name);
 
 /// The spec that governs parameter `name`: the one of that name, else the wildcard when the list
 /// has one and `name` is an identifier, else null.
