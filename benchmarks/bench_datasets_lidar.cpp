@@ -1,4 +1,4 @@
-// lidar_street at full resolution (64 × 2118 rays a scan): issue 3 asks for 100 scans in under
+// lidar_street at full resolution (64 × 2118 rays a scan): the goal is 100 scans in under
 // 60 s on the 2-core machine. BM_LidarStreet100 makes every item through the registry, as the
 // harness does (the street and its BVH are built by the first item and cached; make() casts
 // with every hardware thread). The other benchmarks split the cost: building the street and

@@ -1,5 +1,5 @@
-// NUC (METRICS.md "NUC"): the Euclidean `nuc` and the exact geodesic `nuc_geodesic` through the
-// registry, as a run computes them (a fresh metric cache each iteration, so the projection of P
+// NUC (docs/metrics.md "NUC"): the Euclidean `nuc` and the exact geodesic `nuc_geodesic` through
+// the registry, as a run computes them (a fresh metric cache each iteration, so the projection of P
 // onto the mesh is part of the time). Input: 8192 area-uniform points on CGAL's fandisk mesh
 // normalised to the unit sphere, D = 9000 disks, p = 0.002 / 0.004 / 0.006, one thread.
 #include <benchmark/benchmark.h>

@@ -1,4 +1,4 @@
-// Issue 6 point 6: one LiDAR-like pair end to end, the three RANSAC aligners side by side.
+// One LiDAR-like pair end to end, the three RANSAC aligners side by side.
 // The pair: lidar_street scans 0 and 2 (4 m apart), each reduced to 16k points (0.2 m voxels, then
 // random_sample);
 // 256 ISS keypoints (fixed count) and FPFH on each view, shared by the three aligners; then

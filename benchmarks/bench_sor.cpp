@@ -1,4 +1,4 @@
-// SOR on a 1M-point noisy shell (issue 5, point 7): `sor` (ours) beside its peers `sor_pcl` and
+// SOR on a 1M-point noisy shell: `sor` (ours) beside its peers `sor_pcl` and
 // `sor_open3d` at k = 50, std_mul = 1, one thread each (plus `sor`, `sor_open3d` on 2), and `fcsor`
 // (the paper's 10 clusters, k = 50, mu = 1) with its agreement with `sor` as counters.
 // Shell: 980,000 points on the unit sphere with Gaussian noise (sigma = 0.01 per coordinate)

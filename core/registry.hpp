@@ -32,7 +32,7 @@ struct MethodInfo {
 };
 
 /// Parameters every detector has besides its own (appended at registration): the fixed-count
-/// protocol of METRICS.md applied by the harness to the detector's output.
+/// protocol of docs/metrics.md applied by the harness to the detector's output.
 std::vector<ParamSpec> fixed_count_params();
 
 enum class Direction { lower, higher, none };

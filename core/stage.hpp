@@ -1,4 +1,4 @@
-// Stage interfaces (DESIGN.md "Stage interfaces"). Randomness comes only from Context::seed.
+// Stage interfaces (docs/design.md "Stage interfaces"). Randomness comes only from Context::seed.
 #pragma once
 
 #include <cstdint>

@@ -1,4 +1,4 @@
-// A spinning multi-beam LiDAR over a Scene (Velodyne HDL-64E-like), PROTOCOLS.md C.
+// A spinning multi-beam LiDAR over a Scene (Velodyne HDL-64E-like), docs/protocols.md C.
 //
 // Sensor frame: x forward, y left, z up (KITTI's velodyne frame). Beam b (0 = lowest) points at
 // elevation θ_b = min_elevation_deg + b·(max − min)/(beams − 1) above the x-y plane; column c

@@ -1,4 +1,4 @@
-// lidar_street generator (PROTOCOLS.md C, KITTI-like; Oxford-like with random_yaw): an
+// lidar_street generator (docs/protocols.md C, KITTI-like; Oxford-like with random_yaw): an
 // HDL-64E-like LiDAR (datasets/lidar.hpp) on a vehicle driving along the street of
 // datasets/street_scene.hpp. Scan i is taken at x = i·spacing_m in the right-hand lane
 // (y = −1.5 m) at sensor_height_m, with a lateral offset uniform in ±lateral_jitter_m and a

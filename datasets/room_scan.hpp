@@ -1,5 +1,5 @@
 // room_scan: a furnished, coloured room seen by a Kinect-like depth camera on an arm that turns
-// about a vertical axis (PROTOCOLS.md A; papers/000_…). The parts tests and benchmarks need.
+// about a vertical axis (docs/protocols.md A; papers/000). The parts tests and benchmarks need.
 #pragma once
 
 #include <memory>

@@ -1,4 +1,4 @@
-// The street of `lidar_street` (PROTOCOLS.md C; papers/002_…, KITTI-like): a straight road
+// The street of `lidar_street` (docs/protocols.md C; papers/002, KITTI-like): a straight road
 // along the world x axis with kerbs and sidewalks, buildings on both sides, parked cars, poles
 // with street lights and signs, and trees, laid out by a seed. The world frame: x along the
 // road, y to the left of a vehicle driving towards +x, z up, the road surface at z = 0.

@@ -1,4 +1,4 @@
-// upsample_shapes: the upsampling protocol of PU-GAN / paper 001 (../shared/PROTOCOLS.md B) on
+// upsample_shapes: the upsampling protocol of PU-GAN / paper 001 (docs/protocols.md B) on
 // catalogue meshes. One item per shape (the item id is the shape name):
 //   mesh  = the catalogue mesh normalised to the unit sphere (normalize_unit_sphere: vertex
 //           centroid at the origin, farthest vertex at distance 1), kept for NUC and deviation;

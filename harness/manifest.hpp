@@ -1,4 +1,4 @@
-// Manifest: parse, validate and expand into a plan of runs (DESIGN.md "Manifest", "Runs").
+// Manifest: parse, validate and expand into a plan of runs (docs/design.md "Manifest", "Runs").
 //
 // Top-level keys: name (required), seed, description, dataset | datasets, stages, sweep,
 // metrics, tables, plots. A method entry is {"method", "label", "params", "grid", "zip"}; a

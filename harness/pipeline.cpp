@@ -46,7 +46,7 @@ struct ViewState {
     }
 };
 
-// The fixed-count protocol (METRICS.md) on a detector's output, from its `keypoints` and
+// The fixed-count protocol (docs/metrics.md) on a detector's output, from its `keypoints` and
 // `keypoint_order` parameters (registry fixed_count_params()).
 // Its counts go into `counts` by name only (the caller adds the view suffix and the stage).
 Keypoints fixed_count(const StageConfig& s, Keypoints detected, const Cloud& cloud, uint64_t seed,

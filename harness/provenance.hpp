@@ -1,4 +1,4 @@
-// Provenance block of every record (DESIGN.md "Runs, records, store").
+// Provenance block of every record (docs/design.md "Runs, records, store").
 #pragma once
 
 #include <string>

@@ -1,5 +1,5 @@
-// What the aligner reports about its own work (METRICS.md "Transform errors": mean inlier_ratio
-// and ransac_iterations over the successful pairs of a table cell).
+// What the aligner reports about its own work (docs/metrics.md "Transform errors": mean
+// inlier_ratio and ransac_iterations over the successful pairs of a table cell).
 #include "core/error.hpp"
 #include "core/registry.hpp"
 

@@ -1,4 +1,4 @@
-// Cost metrics (METRICS.md "Cost"): points_in, points_out and time_s (sum of the stages' own
+// Cost metrics (docs/metrics.md "Cost"): points_in, points_out and time_s (sum of the stages' own
 // wall time, plus one time_s.<stage> value per stage).
 #include "core/registry.hpp"
 

@@ -1,4 +1,4 @@
-// Deviation from the ground-truth surface (METRICS.md "deviation_mean, deviation_std"; AR-GCN,
+// Deviation from the ground-truth surface (docs/metrics.md "deviation_mean, deviation_std"; AR-GCN,
 // PU-GAN "P2F") and normal error ("Normal error").
 #include <algorithm>
 #include <cmath>

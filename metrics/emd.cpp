@@ -1,5 +1,5 @@
-// emd metric (METRICS.md "EMD"): equal sizes, or an explicit seeded resampling of the larger set
-// to the size of the smaller (`resample`: fps or random, recorded in the value name).
+// emd metric (docs/metrics.md "EMD"): equal sizes, or an explicit seeded resampling of the larger
+// set to the size of the smaller (`resample`: fps or random, recorded in the value name).
 #include "metrics/emd.hpp"
 
 #include <algorithm>

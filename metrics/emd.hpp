@@ -1,4 +1,4 @@
-// Earth mover's distance between equal-size point sets (METRICS.md "EMD"): the minimum over
+// Earth mover's distance between equal-size point sets (docs/metrics.md "EMD"): the minimum over
 // bijections of the mean Euclidean distance, solved by Bertsekas' forward auction with epsilon
 // scaling (bids found through a k-d tree with per-node minimum prices, metrics/emd_auction.cpp).
 // The result carries a certified bound on its distance to the optimum: the duality gap (primal cost

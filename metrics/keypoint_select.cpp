@@ -1,4 +1,4 @@
-// Fixed-count protocol (METRICS.md "Keypoint repeatability"); see keypoint_select.hpp.
+// Fixed-count protocol (docs/metrics.md "Keypoint repeatability"); see keypoint_select.hpp.
 #include "metrics/keypoint_select.hpp"
 
 #include <algorithm>

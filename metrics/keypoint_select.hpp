@@ -1,4 +1,4 @@
-// Fixed-count keypoint protocol (METRICS.md "Keypoint repeatability", fixed-count protocol): a
+// Fixed-count keypoint protocol (docs/metrics.md "Keypoint repeatability", fixed-count protocol): a
 // detector is asked for exactly k keypoints, the k strongest responses, padded with seeded
 // random cloud points when it returns fewer; USIP's random draw offered as an option.
 #pragma once

@@ -1,4 +1,5 @@
-// NUC, the normalized uniformity coefficient of PU-Net (METRICS.md "NUC"), with Euclidean disks.
+// NUC, the normalized uniformity coefficient of PU-Net (docs/metrics.md "NUC"), with Euclidean
+// disks.
 //   1. project every output point onto the mesh (closest point, BVH);
 //   2. draw D disk centres uniformly on the mesh (area-weighted triangle, uniform barycentric);
 //   3. r = sqrt(A p / pi); n_i = projected points within Euclidean distance r of centre i that lie

@@ -1,5 +1,5 @@
-// NUC with geodesic disks (METRICS.md "NUC", `nuc_geodesic`): the same points, centres, radius and
-// densities as `nuc` (metrics/nuc.cpp, same derived seed, so the two compare disk by disk), but
+// NUC with geodesic disks (docs/metrics.md "NUC", `nuc_geodesic`): the same points, centres, radius
+// and densities as `nuc` (metrics/nuc.cpp, same derived seed, so the two compare disk by disk), but
 // n_i counts the projected points whose exact geodesic distance on the mesh from centre i is <= r,
 // computed with CGAL's Surface_mesh_shortest_path (Chen-Han / Xin-Wang style cone tree, exact up
 // to double rounding; kernel Epick).

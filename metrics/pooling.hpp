@@ -1,5 +1,5 @@
 // Pool functions: combine per-run sufficient statistics into the value over all points of all
-// runs (METRICS.md "Aggregation over several shapes": `pooled` variants).
+// runs (docs/metrics.md "Aggregation over several shapes": `pooled` variants).
 #pragma once
 
 #include "core/registry.hpp"

@@ -1,4 +1,4 @@
-// Keypoint repeatability between two views A and B (METRICS.md "Keypoint repeatability"):
+// Keypoint repeatability between two views A and B (docs/metrics.md "Keypoint repeatability"):
 // `repeatability` (USIP eval_rep.m) and `repeatability_visible` (Tombari et al.).
 #include <cmath>
 #include <limits>

@@ -1,4 +1,4 @@
-// Surface distances between the method output P and the ground-truth points G (METRICS.md,
+// Surface distances between the method output P and the ground-truth points G (docs/metrics.md,
 // "Surface distances"): chamfer_l1_avg, chamfer_l2sq_sum, hausdorff, fscore@tau. The NN distances
 // are computed once per run (metrics/cache.hpp) and shared by these metrics.
 #include <algorithm>

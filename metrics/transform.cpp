@@ -1,4 +1,4 @@
-// Transform errors of a registration (METRICS.md "Transform errors (registration)"):
+// Transform errors of a registration (docs/metrics.md "Transform errors (registration)"):
 // rms_deviation_m (Jenkinson, FSL) and transform_error (rte_m, rre_deg, rre_euler_sum_deg,
 // success / fail_pct at the KITTI/Oxford thresholds, and the errors of successful pairs only).
 // inlier_ratio and ransac_iterations are reported by the aligner, not here.
@@ -20,7 +20,7 @@ void require_poses(const MetricInput& in, const std::string& metric) {
     if (!in.T_gt) throw Error(metric + ": no ground-truth pose T_gt (the dataset item has none)");
 }
 
-// E^2 = (R^2/5) trace(A^T A) + ||t + A c||^2 with M = T_est T_gt^-1 - I (METRICS.md; Jenkinson
+// E^2 = (R^2/5) trace(A^T A) + ||t + A c||^2 with M = T_est T_gt^-1 - I (docs/metrics.md; Jenkinson
 // 1999, FSL rmsdiff): the RMS over x uniform in the ball of radius R around c of
 // ||(T_est T_gt^-1 - I) x||, i.e. of ||T_est s - T_gt s|| for s = T_gt^-1 x in source frame.
 std::map<std::string, double> rms_deviation(const MetricInput& in, const Params& params) {

@@ -7,6 +7,7 @@ target_compile_options(pcb_tests PRIVATE ${PCB_WARNINGS})
 target_link_libraries(pcb_tests PRIVATE pcb_objects GTest::gtest GTest::gtest_main)
 target_compile_definitions(pcb_tests PRIVATE
   PCB_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  PCB_TEST_DATA_DIR="${CMAKE_SOURCE_DIR}/tests/data"
   PCB_CLI="$<TARGET_FILE:pcbench>")
 add_dependencies(pcb_tests pcbench)
 gtest_discover_tests(pcb_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

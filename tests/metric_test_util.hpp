@@ -1,7 +1,7 @@
 // Helpers shared by the metric tests (tests/test_metrics.cpp, tests/test_surface_metrics*.cpp)
 // and the peer-data lookup of tests/test_io.cpp: calling a registered metric, reading one of its
 // values, seeded random clouds, brute-force nearest-neighbour distances and the published peer
-// files under ../shared/data/peers. Header-only.
+// files under tests/data/peers. Header-only.
 #pragma once
 
 #include <gtest/gtest.h>
@@ -19,6 +19,7 @@
 #include "core/error.hpp"
 #include "core/random.hpp"
 #include "core/registry.hpp"
+#include "test_util.hpp"
 
 namespace pcb::test {
 
@@ -75,13 +76,8 @@ inline std::vector<double> brute_nn(const Cloud& from, const Cloud& to) {
     return d;
 }
 
-/// The path of a published peer file (../shared/data/peers/README.md next to the repository);
-/// throws pcb::Error naming the path when it is missing, so a test fails rather than skips.
-inline std::string peer(const std::string& name) {
-    const std::string path = std::string(PCB_SOURCE_DIR) + "/../shared/data/peers/" + name;
-    if (!std::filesystem::exists(path)) throw Error("peer data file missing: " + path);
-    return path;
-}
+/// The path of a published peer file (tests/data/peers/README.md); a missing file fails the test.
+inline std::string peer(const std::string& name) { return test_data("peers/" + name); }
 
 /// A disk-metric run ("nuc", "nuc_geodesic"): its value and the pool statistics it recorded.
 struct DiskMetricRun {

@@ -51,8 +51,7 @@ Params defaults(const std::vector<ParamSpec>& specs) {
 // scripts of tests/data/external/ (pure python3), every other parameter at its default. The
 // scripts are deterministic in {seed}; the filter's keeps every field (ASCII PLY in and out).
 json conformance_given(const std::string& method) {
-    const std::string py =
-        "/usr/bin/python3 " + std::string(PCB_SOURCE_DIR) + "/tests/data/external/";
+    const std::string py = test::py_prefix();
     static const std::map<std::string, json> given = {
         {"external_filter",
          {{"command", py + "every_second.py {input} {output}"}, {"output_format", "ply"}}},

@@ -1,4 +1,4 @@
-// emd_hist1d_argcn (METRICS.md "EMD": AR-GCN's pyemd emd_samples on the flattened coordinates)
+// emd_hist1d_argcn (docs/metrics.md "EMD": AR-GCN's pyemd emd_samples on the flattened coordinates)
 // against an independent reference of pyemd.emd_samples written here: numpy 'auto' bins
 // (histogram_bin_edges), numpy.histogram by searchsorted on the edges (numpy's path for an
 // array of bins, which emd_samples passes), and the transport solved by the north-west corner

@@ -1,4 +1,4 @@
-// External methods (issue 7 point 4, methods/external/): each kind runs a tiny script of ours
+// External methods (methods/external/): each kind runs a tiny script of ours
 // (tests/data/external/, pure python3) and is checked against a C++ brute force of the same
 // rule; failing scripts (non-zero exit, hang, garbage, no output, wrong rows) fail cleanly with
 // a ProcessError carrying what the program printed; the runner records it (status "timeout"

@@ -284,7 +284,7 @@ TEST_F(IoPcd, EmptyCloudRoundTrip) {
     EXPECT_TRUE(throws_with([&] { read_pcd(path("e.pcd")); }, {path("e.pcd"), "empty cloud"}));
 }
 
-// --- Published peer data (shared/data/peers next to the repository) ---
+// --- Published peer data (tests/data/peers) ---
 
 using test::peer;
 

@@ -1,4 +1,4 @@
-// Manifest parsing, validation and expansion (DESIGN.md "Manifest", "Runs"): expansion
+// Manifest parsing, validation and expansion (docs/design.md "Manifest", "Runs"): expansion
 // semantics of params / grid / zip / sweep / datasets / stages, run ids (stability, what changes
 // them, an independent recomputation from the documented canonical JSON, a golden value), and
 // every validation error with its file name and exact JSON pointer. Everything goes through
@@ -454,9 +454,9 @@ TEST(ManifestRunId, UnchangedByLabelsTablesAndKeyOrder) {
 }
 
 // Recomputes the first run id of base() from the canonical JSON documented in manifest.cpp /
-// DESIGN.md "Runs": sha256 of the sorted-key dump of {dataset: {generator, version, params (all
-// resolved), item}, seed, stages: [{stage, method, version, params}], metrics: [{metric, version,
-// params}]}, first 16 hex characters.
+// docs/design.md "Runs": sha256 of the sorted-key dump of {dataset: {generator, version, params
+// (all resolved), item}, seed, stages: [{stage, method, version, params}], metrics: [{metric,
+// version, params}]}, first 16 hex characters.
 TEST(ManifestRunId, RecomputedFromTheCanonicalJson) {
     const pcb::Plan p = plan_of(base());
     auto& reg = pcb::Registry::get();

@@ -13,6 +13,7 @@
 #include "core/io.hpp"
 #include "core/mesh_bvh.hpp"
 #include "core/random.hpp"
+#include "test_util.hpp"
 
 namespace pcb {
 namespace {
@@ -280,11 +281,7 @@ TEST_P(MeshBvhSoup, ClosestMatchesBruteForce) {
 
 INSTANTIATE_TEST_SUITE_P(MeshBvh, MeshBvhSoup, ::testing::Values(1, 2, 5, 10, 1000));
 
-std::string peer(const std::string& name) {
-    const std::string path = std::string(PCB_SOURCE_DIR) + "/../shared/data/peers/" + name;
-    if (!std::filesystem::exists(path)) throw Error("golden file missing: " + path);
-    return path;
-}
+std::string peer(const std::string& name) { return test::test_data("peers/" + name); }
 
 TEST(MeshBvh, ClosestMatchesBruteForceOnFandisk) {
     const Mesh m = read_mesh(peer("pugan_fandisk.off"));

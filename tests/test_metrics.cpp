@@ -1,5 +1,5 @@
 // Surface-distance metrics against brute force, analytic cases and the golden values of
-// ../shared/data/peers/README.md (scipy cKDTree in double precision).
+// tests/data/peers/README.md (scipy cKDTree in double precision).
 #include <gtest/gtest.h>
 
 #include <algorithm>

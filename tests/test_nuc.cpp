@@ -1,5 +1,5 @@
-// NUC (METRICS.md "NUC") through the registry: spread vs clustered points on the catalogue sphere,
-// the density mean, an exact brute-force twin (same documented centre draw), an independent
+// NUC (docs/metrics.md "NUC") through the registry: spread vs clustered points on the catalogue
+// sphere, the density mean, an exact brute-force twin (same documented centre draw), an independent
 // Monte Carlo twin on a flat square, determinism, connected components, pooling and errors.
 #include <gtest/gtest.h>
 
@@ -104,7 +104,7 @@ Cloud poisson_disk(const Mesh& m, double dmin, size_t candidates, uint64_t seed)
     return out;
 }
 
-// The documented centre draw (METRICS.md step 2, "from the run's seed"): the sub-stream
+// The documented centre draw (docs/metrics.md step 2, "from the run's seed"): the sub-stream
 // derive_seed(seed, "nuc") into the area-weighted uniform sampler. This pins the stream; a
 // change of it changes every recorded NUC and must bump the metric's version anyway.
 Cloud metric_centres(const Mesh& m, size_t disks, uint64_t seed, std::vector<int32_t>* tri) {

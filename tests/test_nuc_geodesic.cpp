@@ -1,4 +1,4 @@
-// nuc_geodesic (METRICS.md "NUC", geodesic disks) through the registry: agreement with the
+// nuc_geodesic (docs/metrics.md "NUC", geodesic disks) through the registry: agreement with the
 // Euclidean `nuc` on the catalogue sphere for small p, the per-disk order n_geodesic <= n_nuc (a
 // geodesic is never shorter than the chord), an exact twin on a folded strip (the geodesic distance
 // there is the distance in the unfolded rectangle), a second component never counted, a triangle

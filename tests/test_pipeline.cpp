@@ -44,7 +44,7 @@ std::map<std::string, ojson> run_manifest(const TempDir& dir, const std::string&
     return load_records(opt.out_dir);
 }
 
-// Issue 6 point 5 on a small street: ISS + FPFH + ransac registers at least 90% of the pairs,
+// A small street: ISS + FPFH + ransac registers at least 90% of the pairs,
 // and every record carries the chain's counts.
 TEST(Pipeline, IssFpfhRansacRegistersLidarPairs) {
     TempDir dir;

@@ -1,5 +1,5 @@
-// Keypoint repeatability (METRICS.md "Keypoint repeatability") on hand-built sets and against a
-// brute-force twin, and the fixed-count protocol helper (metrics/keypoint_select.hpp).
+// Keypoint repeatability (docs/metrics.md "Keypoint repeatability") on hand-built sets and against
+// a brute-force twin, and the fixed-count protocol helper (metrics/keypoint_select.hpp).
 #include <gtest/gtest.h>
 
 #include <algorithm>

@@ -1,5 +1,5 @@
 // The `pooled` table aggregate: a cell's value over all points of all its runs, from the
-// sufficient statistics the metrics record (METRICS.md "Aggregation over several shapes").
+// sufficient statistics the metrics record (docs/metrics.md "Aggregation over several shapes").
 #include <gtest/gtest.h>
 
 #include "core/error.hpp"

@@ -1,4 +1,4 @@
-// Surface metrics (METRICS.md "Surface distances", "Normal error") through the registry: exact
+// Surface metrics (docs/metrics.md "Surface distances", "Normal error") through the registry: exact
 // synthetic cases and brute-force twins of chamfer_l1_avg, chamfer_l2sq_sum, hausdorff, fscore,
 // deviation (point-to-triangle over every triangle), deviation_pts and normal_err.
 // Golden values and EMD: test_surface_metrics_golden.cpp; pooling, cache, errors:

@@ -1,4 +1,4 @@
-// Surface metrics against the golden values of ../shared/data/peers/README.md (scipy cKDTree,
+// Surface metrics against the golden values of tests/data/peers/README.md (scipy cKDTree,
 // linear_sum_assignment and an exact point-to-triangle in double), and the emd metric through the
 // registry: exact twin (tests/hungarian.hpp), size mismatch, seeded resampling.
 #include <gtest/gtest.h>

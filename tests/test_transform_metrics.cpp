@@ -1,6 +1,6 @@
-// Transform-error metrics (METRICS.md "Transform errors (registration)"): rms_deviation_m against
-// a Monte Carlo estimate over the ball, rte/rre on known rotations, the Euler-sum convention,
-// clamping, and the success thresholds.
+// Transform-error metrics (docs/metrics.md "Transform errors (registration)"): rms_deviation_m
+// against a Monte Carlo estimate over the ball, rte/rre on known rotations, the Euler-sum
+// convention, clamping, and the success thresholds.
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -1,4 +1,4 @@
-// upsample_shapes generator (PROTOCOLS.md B): exact counts, input ⊂ gt when noise-free, noise
+// upsample_shapes generator (docs/protocols.md B): exact counts, input ⊂ gt when noise-free, noise
 // statistics, exact outlier count inside the enlarged box, gt on the normalised mesh, normals,
 // seeded determinism, parameter checks, and the default shapes all load.
 #include <gtest/gtest.h>

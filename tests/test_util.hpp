@@ -11,10 +11,20 @@
 
 namespace pcb::test {
 
-/// `/usr/bin/python3 <source>/tests/data/external/<script>`: the external-method test scripts.
-inline std::string py(const std::string& script) {
-    return "/usr/bin/python3 " + std::string(PCB_SOURCE_DIR) + "/tests/data/external/" + script;
+/// `<repository>/tests/data/<relative>`: the tests' data lives under the repository only (a
+/// test checks that no tracked file reads anything beside it). Throws std::runtime_error naming
+/// the path when the file is missing, so a test fails rather than skips.
+inline std::string test_data(const std::string& relative) {
+    const std::string path = std::string(PCB_TEST_DATA_DIR) + "/" + relative;
+    if (!std::filesystem::exists(path)) throw std::runtime_error("test data file missing: " + path);
+    return path;
 }
+
+/// The interpreter and folder of the external-method test scripts (tests/data/external/).
+inline std::string py_prefix() { return "/usr/bin/python3 " + test_data("external") + "/"; }
+
+/// `/usr/bin/python3 <repository>/tests/data/external/<script>`.
+inline std::string py(const std::string& script) { return py_prefix() + script; }
 
 /// A run record without what may differ between two executions of the same run (provenance,
 /// timings, time_s metrics).

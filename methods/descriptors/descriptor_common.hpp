@@ -9,7 +9,7 @@
 //   neighbours within normal_radius_m). PCL would otherwise bin NaN angles into bin 0.
 // - A keypoint's own normal is the normal of its source point; a keypoint with source_index -1
 //   takes the normal of the nearest surface point. A keypoint whose normal is undefined gets a NaN
-//   row from every normal-using descriptor (DESIGN.md: "no neighbours, no normal").
+//   row from every normal-using descriptor (docs/design.md: "no neighbours, no normal").
 #pragma once
 
 #include <pcl/point_cloud.h>

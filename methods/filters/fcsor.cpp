@@ -1,7 +1,7 @@
 // fcsor: fast cluster statistical outlier removal, Algorithm 1 ("Pretreatment", its FCSOR
-// function) of Zhao et al. (../shared/papers/001), after Balta et al. (2018): a grid of clusters
-// over the bounding box; SOR statistics only over the clusters holding fewer points than the
-// average; points elsewhere kept as they are. Our reading where the pseudo-code is ambiguous:
+// function) of Zhao et al. (papers/001, docs/papers.md), after Balta et al. (2018): a grid of
+// clusters over the bounding box; SOR statistics only over the clusters holding fewer points than
+// the average; points elsewhere kept as they are. Our reading where the pseudo-code is ambiguous:
 //  - Steps 3-7, "ClusterLength = max{x} - min{x}/N" (parentheses lost): each axis of the finite
 //    points' bounding box is cut into N = `clusters` equal parts, N^3 clusters (cells); a point
 //    on the max face goes to the last cell.

@@ -1,4 +1,4 @@
-// gng: Growing Neural Gas as a filter (papers/000, PROTOCOLS.md A). The output cloud is the
+// gng: Growing Neural Gas as a filter (papers/000, docs/protocols.md A). The output cloud is the
 // trained network's neurons; each takes the normal, colour and intensity of its nearest input
 // point (the fields the input has). The topology (edge list) is not part of a Cloud: call
 // grow_gng (gng.hpp) for it; the record gets its size as counts "edges".

@@ -1,4 +1,4 @@
-// ransac: ours, the 3DFeat-Net / USIP protocol of METRICS.md. Putative matches are the 1-NN of
+// ransac: ours, the 3DFeat-Net / USIP protocol of docs/metrics.md. Putative matches are the 1-NN of
 // every source feature among the target features (optional mutual and ratio tests); a seeded
 // 3-point RANSAC with an SVD fit and the adaptive stop at confidence p; a least-squares refit on
 // the best hypothesis' inliers. Reported: trials run (degenerate samples included), inliers

@@ -1,4 +1,4 @@
-// The RANSAC protocol of 3DFeat-Net / USIP (METRICS.md "RANSAC as evaluated by 3DFeat-Net /
+// The RANSAC protocol of 3DFeat-Net / USIP (docs/metrics.md "RANSAC as evaluated by 3DFeat-Net /
 // USIP"), PCL-free so tests can drive it on exact synthetic correspondences: descriptor matching
 // (match_features) and the seeded rigid RANSAC over matched pairs (ransac_rigid). The `ransac`
 // aligner (ransac.cpp) chains the two; the peers reuse the matching.

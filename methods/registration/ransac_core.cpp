@@ -1,4 +1,4 @@
-// Seeded rigid RANSAC over matched pairs, the 3DFeat-Net / USIP protocol (METRICS.md).
+// Seeded rigid RANSAC over matched pairs, the 3DFeat-Net / USIP protocol (docs/metrics.md).
 #include <Eigen/Geometry>
 #include <Eigen/SVD>
 #include <algorithm>
@@ -48,7 +48,7 @@ int64_t required_trials(double w, double confidence) {
     const double w3 = w * w * w;
     if (!(w3 > 0.0)) return std::numeric_limits<int64_t>::max();
     if (w3 >= 1.0) return 0;
-    const double n = std::ceil(std::log(1.0 - confidence) / std::log(1.0 - w3));  // METRICS.md
+    const double n = std::ceil(std::log(1.0 - confidence) / std::log(1.0 - w3));  // docs/metrics.md
     if (!(n < 9.0e18)) return std::numeric_limits<int64_t>::max();
     return std::max<int64_t>(static_cast<int64_t>(n), 0);
 }

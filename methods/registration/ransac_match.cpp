@@ -1,4 +1,4 @@
-// Descriptor matching for the RANSAC protocol: exact brute-force 1-NN (METRICS.md: "1-NN in
+// Descriptor matching for the RANSAC protocol: exact brute-force 1-NN (docs/metrics.md: "1-NN in
 // descriptor space, source -> target, Euclidean"), optional mutual and ratio tests.
 #include <Eigen/Core>
 #include <algorithm>

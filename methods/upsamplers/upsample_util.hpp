@@ -1,4 +1,4 @@
-// The output-size protocol every upsampler follows (issue 7): a `ratio` parameter (default 4)
+// The output-size protocol every upsampler follows: a `ratio` parameter (default 4)
 // and exactly round(ratio * N) output points, N = the input's finite points. A method that
 // makes more is cut down by farthest point sampling (core/fps: first pick = the first point
 // made, deterministic, every field of the picked points kept); one that makes fewer returns all

@@ -13,7 +13,7 @@ import statistics
 import sys
 
 runs_csv, out_dir = sys.argv[1], sys.argv[2]
-# papers/000 Table 1 (text of ../shared/papers/000_72c5f86fa6d16ea7.txt, lines 90-120); the
+# papers/000 Table 1 (docs/papers.md); the
 # SIFT3D columns are the same in both blocks in the paper.
 PAPER = {
     "0.05": {

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""papers/002 Table 1 layout from a usip_registration runs.csv (METRICS.md "Transform errors"):
+"""papers/002 Table 1 layout from a usip_registration runs.csv (docs/metrics.md "Transform errors"):
 per method and dataset RTE mean ± sample std and RRE (geodesic) mean ± std over the successful
 pairs, Fail % over all pairs, Inlier % and # Iter (mean) over the successful pairs. The pcbench
 tables (tables/) hold the same means, inlier ratio and trials over all pairs.
