@@ -48,7 +48,7 @@ add_custom_target(pcb_build_info
   COMMENT "Recording build provenance")
 
 file(GLOB PCB_SOURCES CONFIGURE_DEPENDS
-  core/*.cpp methods/*/*.cpp metrics/*.cpp datasets/*.cpp harness/*.cpp)
+  core/*.cpp kernels/*/*.cpp methods/*/*.cpp metrics/*.cpp datasets/*.cpp harness/*.cpp)
 list(FILTER PCB_SOURCES EXCLUDE REGEX ".*/harness/main\\.cpp$")
 
 # One object library: self-registering adapters stay linked (a static archive would drop them).

@@ -1,4 +1,4 @@
-// GNG (methods/filters/gng.hpp) on one room_scan view (640x480 Kinect-like, ~300k points): the
+// GNG (kernels/gng/gng.hpp) on one room_scan view (640x480 Kinect-like, ~300k points): the
 // paper's configurations with the fast network on one thread (targets: 20000 neurons, lambda
 // 1000, i.e. 2e7 signals, under 10 s and at least 2M signals/s), and fast vs the naive twin
 // (tests/gng_naive.hpp: linear scans, eager decay) at 5000 neurons, lambda 250. Also the grid
@@ -10,7 +10,7 @@
 
 #include "core/random.hpp"
 #include "core/registry.hpp"
-#include "methods/filters/gng.hpp"
+#include "kernels/gng/gng.hpp"
 #include "tests/gng_naive.hpp"
 
 namespace {

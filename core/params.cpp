@@ -26,14 +26,20 @@ const char* to_string(ParamType t) {
 }
 
 namespace {
+// The shortest %g form (at least 6 significant digits) that reads back as v: "0.5", "1e-06",
+// "2147483648" rather than "2.14748e+09".
 std::string num(double v) {
-    std::ostringstream ss;
-    ss << v;
-    return ss.str();
+    for (int digits = 6;; ++digits) {
+        std::ostringstream ss;
+        ss.precision(digits);
+        ss << v;
+        if (digits >= 17 || std::stod(ss.str()) == v) return ss.str();
+    }
 }
 }  // namespace
 
 std::string Constraint::describe() const {
+    if (choices_from) return choices_name;
     if (!choices.empty()) {
         std::string s = "one of ";
         for (size_t i = 0; i < choices.size(); ++i) s += (i ? "|" : "") + choices[i];
@@ -75,6 +81,12 @@ Constraint one_of(std::vector<std::string> choices) {
     c.choices = std::move(choices);
     return c;
 }
+Constraint one_of_lazy(std::function<std::vector<std::string>()> choices, std::string what) {
+    Constraint c;
+    c.choices_from = std::move(choices);
+    c.choices_name = std::move(what);
+    return c;
+}
 
 std::string ParamSpec::check(json& value) const {
     const std::string expected =
@@ -85,10 +97,15 @@ std::string ParamSpec::check(json& value) const {
             return value.is_boolean() ? "" : expected + ", got " + value.dump();
         case ParamType::string: {
             if (!value.is_string()) return expected + ", got " + value.dump();
-            if (constraint.choices.empty()) return "";
-            for (const auto& c : constraint.choices)
+            const std::vector<std::string> choices =
+                constraint.choices_from ? constraint.choices_from() : constraint.choices;
+            if (choices.empty()) return "";
+            for (const auto& c : choices)
                 if (value.get<std::string>() == c) return "";
-            return expected + ", got " + value.dump();
+            if (!constraint.choices_from) return expected + ", got " + value.dump();
+            std::string known;  // a lazy list is named, not spelled, in describe(): spell it here
+            for (const auto& c : choices) known += (known.empty() ? "" : "|") + c;
+            return expected + " (" + known + "), got " + value.dump();
         }
         case ParamType::integer:
             // Integers are int64: refuse what does not fit instead of wrapping it.

@@ -3,6 +3,7 @@
 // before any run, prints `pcbench list`, and resolves defaults.
 #pragma once
 
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -21,7 +22,13 @@ struct Constraint {
     std::optional<double> min, max;
     bool min_exclusive = false, max_exclusive = false;
     std::vector<std::string> choices;  // strings only
-    std::string describe() const;      // "> 0", "in [0, 1]", "one of a|b", "any"
+    /// Strings only: choices known at validation time, not at registration (e.g. the mesh
+    /// catalogue, which registration must not read). `choices_name` names them in describe().
+    /// An empty list accepts any string (the source is unavailable; using the value then fails
+    /// with the source's own error).
+    std::function<std::vector<std::string>()> choices_from;
+    std::string choices_name;
+    std::string describe() const;  // "> 0", "in [0, 1]", "one of a|b", "any"
 };
 
 Constraint any();
@@ -30,6 +37,9 @@ Constraint at_least(double lo);                   // >= lo
 Constraint in_range(double lo, double hi);        // [lo, hi]
 Constraint in_open_closed(double lo, double hi);  // (lo, hi]
 Constraint one_of(std::vector<std::string> choices);
+/// One of the names `choices()` gives when a value is checked; `what` names them ("a catalogue
+/// mesh name").
+Constraint one_of_lazy(std::function<std::vector<std::string>()> choices, std::string what);
 
 struct ParamSpec {
     std::string name;
@@ -69,12 +79,17 @@ bool is_identifier(const std::string& name);
 /// has one and `name` is an identifier, else null.
 const ParamSpec* find_param(const std::vector<ParamSpec>& specs, const std::string& name);
 
+class Params;
+Params resolve_params(const std::vector<ParamSpec>& specs, const json& given,
+                      const std::string& where);
+
 /// Resolved parameters: every declared name present, typed and in range (plus the extras a
-/// wildcard spec let through).
+/// wildcard spec let through). They come out of resolve_params only, so a method, metric or
+/// dataset never sees a value its schema refused; a default-constructed Params is the
+/// resolution of an empty schema.
 class Params {
 public:
     Params() = default;
-    explicit Params(json values) : values_(std::move(values)) {}
     double real(const std::string& name) const;
     int64_t integer(const std::string& name) const;
     bool boolean(const std::string& name) const;
@@ -82,6 +97,8 @@ public:
     const json& values() const { return values_; }
 
 private:
+    explicit Params(json values) : values_(std::move(values)) {}
+    friend Params resolve_params(const std::vector<ParamSpec>&, const json&, const std::string&);
     const json& at(const std::string& name) const;
     json values_ = json::object();
 };

@@ -8,6 +8,7 @@
 #include <optional>
 #include <string>
 #include <type_traits>
+#include <variant>
 #include <vector>
 
 #include "core/params.hpp"
@@ -15,20 +16,52 @@
 
 namespace pcb {
 
+/// The kinds of stage, in the order of a run's chain (see chain_rank) and of MethodFactory.
 enum class StageKind { filter, upsampler, detector, descriptor, aligner };
 const char* to_string(StageKind k);
+/// The plural form that `pcbench list` prints and that names the adapters' folders
+/// (methods/filters/, methods/detectors/, ...): "filters", "detectors", ...
+const char* plural(StageKind k);
+/// The rank of a kind in a chain: cloud stages (filters, upsamplers) 0, detector 1, descriptor
+/// 2, aligner 3. A run's stages are in non-decreasing rank.
+int chain_rank(StageKind kind);
+
+/// A method's factory; which alternative it holds is the method's kind (StageKind's order).
+template <class Interface>
+using Make = std::function<std::unique_ptr<Interface>(const Params&)>;
+struct FilterFactory {
+    Make<CloudStage> make;
+};
+struct UpsamplerFactory {
+    Make<CloudStage> make;
+};
+struct DetectorFactory {
+    Make<Detector> make;
+};
+struct DescriptorFactory {
+    Make<Descriptor> make;
+};
+struct AlignerFactory {
+    Make<Aligner> make;
+};
+using MethodFactory = std::variant<FilterFactory, UpsamplerFactory, DetectorFactory,
+                                   DescriptorFactory, AlignerFactory>;
 
 struct MethodInfo {
     std::string name;
-    StageKind kind = StageKind::filter;
     int version = 1;  // bump when the output for the same params changes; part of the run id
     std::string doc;
     std::vector<ParamSpec> params;
-    // Exactly one factory is set, matching `kind` (filters and upsamplers: make_cloud_stage).
-    std::function<std::unique_ptr<CloudStage>(const Params&)> make_cloud_stage = {};
-    std::function<std::unique_ptr<Detector>(const Params&)> make_detector = {};
-    std::function<std::unique_ptr<Descriptor>(const Params&)> make_descriptor = {};
-    std::function<std::unique_ptr<Aligner>(const Params&)> make_aligner = {};
+    MethodFactory factory;
+    std::string source;  // the file that registered it (__FILE__): a test checks its folder
+
+    StageKind kind() const { return static_cast<StageKind>(factory.index()); }
+    bool is_cloud_stage() const { return chain_rank(kind()) == 0; }
+    /// The method's stage for resolved parameters; pcb::Error when it is of another kind.
+    std::unique_ptr<CloudStage> make_cloud_stage(const Params& p) const;
+    std::unique_ptr<Detector> make_detector(const Params& p) const;
+    std::unique_ptr<Descriptor> make_descriptor(const Params& p) const;
+    std::unique_ptr<Aligner> make_aligner(const Params& p) const;
 };
 
 /// Parameters every detector has besides its own (appended at registration): the fixed-count
@@ -42,6 +75,8 @@ const char* to_string(Direction d);
 using PoolFn = std::function<double(const std::vector<std::map<std::string, double>>&)>;
 
 /// One value a metric reports. Names may carry a parameter suffix after '@' ("fscore@0.01").
+/// Made by output(...), then marked with the named modifiers:
+/// `output("nuc", Direction::lower, "", "std of the densities").pooled(pool_std)`.
 struct MetricOutput {
     std::string name;
     Direction direction = Direction::lower;
@@ -50,7 +85,24 @@ struct MetricOutput {
     bool timing = false;     // wall-clock derived: varies between runs, excluded from determinism
     bool per_stage = false;  // also reported as "<name>.<stage>" for each stage
     PoolFn pool = {};        // set when the value has a pooled form (all points of all runs)
+
+    /// The value has a pooled form (tables' "pooled" aggregate), computed by `fn`.
+    MetricOutput& pooled(PoolFn fn) {
+        pool = std::move(fn);
+        return *this;
+    }
+    /// Wall-clock derived (left out of determinism checks and comparisons of records).
+    MetricOutput& timing_value() {
+        timing = true;
+        return *this;
+    }
+    /// Also reported per stage, as "<name>.<stage>".
+    MetricOutput& for_each_stage() {
+        per_stage = true;
+        return *this;
+    }
 };
+MetricOutput output(std::string name, Direction direction, std::string unit, std::string doc);
 
 struct MetricCache;  // metrics/cache.hpp: work shared by the metrics of one run
 
@@ -78,13 +130,15 @@ struct MetricInput {
     std::map<std::string, std::map<std::string, double>>* pool_stats = nullptr;
 };
 
+using MetricFn = std::function<std::map<std::string, double>(const MetricInput&, const Params&)>;
+
 struct MetricInfo {
     std::string name;
     int version = 1;
     std::string doc;
     std::vector<ParamSpec> params;
     std::vector<MetricOutput> outputs;
-    std::function<std::map<std::string, double>(const MetricInput&, const Params&)> compute;
+    MetricFn compute;
 };
 
 /// One dataset item: what a run starts from, with its ground truth. A single cloud (`input`), or
@@ -101,12 +155,15 @@ struct DatasetItem {
     bool is_pair() const { return input_b != nullptr; }
 };
 
-struct DatasetInfo {
-    std::string name;
-    int version = 1;
-    std::string doc;
-    std::vector<ParamSpec> params;
-    /// Item ids the generator produces for these params (e.g. one per shape or per view pair).
+/// Generators make their items from the seed; loaders read a public layout from disk (a `root`
+/// parameter): their items do not depend on the seed, and the conformance suite runs them on
+/// fixtures written in that layout.
+enum class DatasetKind { generator, loader };
+const char* to_string(DatasetKind k);
+
+/// What a dataset makes: its item ids, one item, and (sequences only) the items' poses.
+struct DatasetSource {
+    /// Item ids for these params (e.g. one per shape or per view pair).
     std::function<std::vector<std::string>(const Params&)> items;
     /// Builds one item; must be a pure function of (params, item id, seed).
     std::function<DatasetItem(const Params&, const std::string& item, uint64_t seed)> make;
@@ -114,9 +171,28 @@ struct DatasetInfo {
     /// known without building the clouds. Lets a manifest pair views ("pairs": {"gap": 1} or
     /// {"max_distance_m": 10}); make() must then set DatasetItem::pose to the same pose.
     std::function<std::vector<Pose>(const Params&)> poses = {};
-    /// Loaders read a public layout from disk (a `root` parameter): their items do not depend on
-    /// the seed, and the conformance suite runs them on fixtures written in that layout.
-    bool loader = false;
+};
+/// Items without poses / a sequence of posed views.
+DatasetSource items_source(decltype(DatasetSource::items) items,
+                           decltype(DatasetSource::make) make);
+DatasetSource sequence_source(decltype(DatasetSource::items) items,
+                              decltype(DatasetSource::make) make,
+                              decltype(DatasetSource::poses) poses);
+
+struct DatasetInfo {
+    std::string name;
+    DatasetKind kind = DatasetKind::generator;
+    int version = 1;
+    std::string doc;
+    std::vector<ParamSpec> params;
+    DatasetSource source;
+    bool is_loader() const { return kind == DatasetKind::loader; }
+    std::vector<std::string> items(const Params& p) const { return source.items(p); }
+    DatasetItem make(const Params& p, const std::string& item, uint64_t seed) const {
+        return source.make(p, item, seed);
+    }
+    bool is_sequence() const { return static_cast<bool>(source.poses); }
+    std::vector<Pose> poses(const Params& p) const { return source.poses(p); }
 };
 
 class Registry {
@@ -150,57 +226,61 @@ std::string known_names(const Map& m) {
     return s;
 }
 
-/// Registers a cloud -> cloud method whose TYPE has `explicit TYPE(const Params&)`.
-template <class T>
-bool register_cloud_stage(std::string name, StageKind kind, int version, std::string doc,
-                          std::vector<ParamSpec> params) {
-    MethodInfo info{std::move(name),   kind,
-                    version,           std::move(doc),
-                    std::move(params), [](const Params& p) { return std::make_unique<T>(p); }};
+/// Registers a method whose TYPE (a CloudStage, Detector, Descriptor or Aligner) has
+/// `explicit TYPE(const Params&)`; the factory alternative F fixes its kind. Detectors get
+/// fixed_count_params() appended to their own.
+template <class F, class T>
+bool register_method(std::string name, int version, std::string doc, std::vector<ParamSpec> params,
+                     std::string source) {
+    if constexpr (std::is_same_v<F, DetectorFactory>)
+        for (auto& spec : fixed_count_params()) params.push_back(std::move(spec));
+    MethodInfo info{std::move(name),
+                    version,
+                    std::move(doc),
+                    std::move(params),
+                    F{[](const Params& p) { return std::make_unique<T>(p); }},
+                    std::move(source)};
     return Registry::get().add(std::move(info));
 }
 
-/// Registers a detector, descriptor or aligner whose TYPE has `explicit TYPE(const Params&)`.
-/// Detectors get fixed_count_params() appended to their own.
-template <class T>
-bool register_method(std::string name, int version, std::string doc,
-                     std::vector<ParamSpec> params) {
-    MethodInfo info;
-    info.name = std::move(name);
-    info.version = version;
-    info.doc = std::move(doc);
-    info.params = std::move(params);
-    auto make = [](const Params& p) { return std::make_unique<T>(p); };
-    if constexpr (std::is_base_of_v<Detector, T>) {
-        info.kind = StageKind::detector;
-        for (auto& spec : fixed_count_params()) info.params.push_back(std::move(spec));
-        info.make_detector = make;
-    } else if constexpr (std::is_base_of_v<Descriptor, T>) {
-        info.kind = StageKind::descriptor;
-        info.make_descriptor = make;
-    } else {
-        static_assert(std::is_base_of_v<Aligner, T>, "a Detector, Descriptor or Aligner");
-        info.kind = StageKind::aligner;
-        info.make_aligner = make;
-    }
-    return Registry::get().add(std::move(info));
+/// The parameter list of a metric or dataset registration (a macro argument: the commas of
+/// `params(a, b)` are inside its parentheses).
+template <class... Specs>
+std::vector<ParamSpec> params(Specs... specs) {
+    return {std::move(specs)...};
 }
+
+bool register_metric(std::string name, MetricFn compute, int version, std::string doc,
+                     std::vector<ParamSpec> params, std::vector<MetricOutput> outputs);
+bool register_dataset(std::string name, DatasetKind kind, DatasetSource source, int version,
+                      std::string doc, std::vector<ParamSpec> params);
 
 }  // namespace pcb
 
 #define PCB_CONCAT_INNER(a, b) a##b
 #define PCB_CONCAT(a, b) PCB_CONCAT_INNER(a, b)
+#define PCB_REGISTER_AS(FACTORY, NAME, TYPE, VERSION, DOC, ...) \
+    static const bool PCB_CONCAT(pcb_registered_, __LINE__) =   \
+        ::pcb::register_method<::pcb::FACTORY, TYPE>(NAME, VERSION, DOC, {__VA_ARGS__}, __FILE__)
 
 /// PCB_REGISTER_FILTER("voxel_grid_pcl", VoxelGridPcl, 1, "doc", param(...), param(...));
-#define PCB_REGISTER_FILTER(NAME, TYPE, VERSION, DOC, ...)                                       \
-    static const bool PCB_CONCAT(pcb_registered_, __LINE__) = ::pcb::register_cloud_stage<TYPE>( \
-        NAME, ::pcb::StageKind::filter, VERSION, DOC, {__VA_ARGS__})
-#define PCB_REGISTER_UPSAMPLER(NAME, TYPE, VERSION, DOC, ...)                                    \
-    static const bool PCB_CONCAT(pcb_registered_, __LINE__) = ::pcb::register_cloud_stage<TYPE>( \
-        NAME, ::pcb::StageKind::upsampler, VERSION, DOC, {__VA_ARGS__})
-/// PCB_REGISTER_DETECTOR("iss", Iss, 1, "doc", param(...)); likewise DESCRIPTOR and ALIGNER.
-#define PCB_REGISTER_DETECTOR(NAME, TYPE, VERSION, DOC, ...)  \
-    static const bool PCB_CONCAT(pcb_registered_, __LINE__) = \
-        ::pcb::register_method<TYPE>(NAME, VERSION, DOC, {__VA_ARGS__})
-#define PCB_REGISTER_DESCRIPTOR PCB_REGISTER_DETECTOR
-#define PCB_REGISTER_ALIGNER PCB_REGISTER_DETECTOR
+/// likewise UPSAMPLER, DETECTOR, DESCRIPTOR and ALIGNER.
+#define PCB_REGISTER_FILTER(...) PCB_REGISTER_AS(FilterFactory, __VA_ARGS__)
+#define PCB_REGISTER_UPSAMPLER(...) PCB_REGISTER_AS(UpsamplerFactory, __VA_ARGS__)
+#define PCB_REGISTER_DETECTOR(...) PCB_REGISTER_AS(DetectorFactory, __VA_ARGS__)
+#define PCB_REGISTER_DESCRIPTOR(...) PCB_REGISTER_AS(DescriptorFactory, __VA_ARGS__)
+#define PCB_REGISTER_ALIGNER(...) PCB_REGISTER_AS(AlignerFactory, __VA_ARGS__)
+
+/// PCB_REGISTER_METRIC("nuc", nuc, 1, "doc", params(param(...), ...), output(...), ...);
+/// the compute function `nuc(const MetricInput&, const Params&)` returns the values by name.
+#define PCB_REGISTER_METRIC(NAME, COMPUTE, VERSION, DOC, PARAMS, ...) \
+    static const bool PCB_CONCAT(pcb_registered_, __LINE__) =         \
+        ::pcb::register_metric(NAME, COMPUTE, VERSION, DOC, PARAMS, {__VA_ARGS__})
+
+/// PCB_REGISTER_GENERATOR("mesh_sample", items_source(items, make), 1, "doc", param(...), ...);
+/// PCB_REGISTER_LOADER likewise, for datasets read from disk.
+#define PCB_REGISTER_DATASET_AS(KIND, NAME, SOURCE, VERSION, DOC, ...)                 \
+    static const bool PCB_CONCAT(pcb_registered_, __LINE__) = ::pcb::register_dataset( \
+        NAME, ::pcb::DatasetKind::KIND, SOURCE, VERSION, DOC, {__VA_ARGS__})
+#define PCB_REGISTER_GENERATOR(...) PCB_REGISTER_DATASET_AS(generator, __VA_ARGS__)
+#define PCB_REGISTER_LOADER(...) PCB_REGISTER_DATASET_AS(loader, __VA_ARGS__)

@@ -11,6 +11,22 @@ void Cloud::push_from(const Cloud& other, size_t i) {
     if (other.has_intensity()) intensity.push_back(other.intensity[i]);
 }
 
+std::vector<size_t> finite_indices(const Cloud& cloud) {
+    std::vector<size_t> index;
+    index.reserve(cloud.size());
+    for (size_t i = 0; i < cloud.size(); ++i)
+        if (cloud.points[i].allFinite()) index.push_back(i);
+    return index;
+}
+
+Cloud finite_points(const Cloud& cloud, std::vector<size_t>* index) {
+    const std::vector<size_t> finite = finite_indices(cloud);
+    Cloud out = cloud.empty_like(finite.size());
+    for (size_t i : finite) out.push_from(cloud, i);
+    if (index) *index = finite;
+    return out;
+}
+
 Cloud Cloud::empty_like(size_t reserve) const {
     Cloud out;
     out.points.reserve(reserve);

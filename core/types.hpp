@@ -42,6 +42,14 @@ struct Cloud {
     void check(const std::string& where = "cloud") const;
 };
 
+/// The finite points of `cloud` (every coordinate finite) with every field it carries, in input
+/// order, and, in `index` when given, the position of each in `cloud`. The one helper for "the
+/// finite points and where they came from" that stages use before a library that cannot take
+/// NaN, and to map results back.
+Cloud finite_points(const Cloud& cloud, std::vector<size_t>* index = nullptr);
+/// The positions in `cloud` of its finite points (what finite_points' `index` holds).
+std::vector<size_t> finite_indices(const Cloud& cloud);
+
 /// A triangle mesh.
 struct Mesh {
     std::vector<Vec3f> vertices;

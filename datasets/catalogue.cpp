@@ -8,12 +8,12 @@
 #include <cstdlib>
 #include <filesystem>
 #include <map>
-#include <mutex>
 #include <nlohmann/json.hpp>
 
 #include "core/error.hpp"
 #include "core/fs.hpp"
 #include "core/io.hpp"
+#include "core/memo.hpp"
 
 namespace pcb {
 
@@ -247,35 +247,41 @@ struct Catalogue {
     std::map<std::string, size_t> mesh, points;  // name -> index into entries
 };
 
-std::shared_ptr<const Catalogue> open_catalogue() {
-    static std::mutex mutex;
-    static std::map<std::string, std::shared_ptr<const Catalogue>> opened;  // by folder
-    const fs::path dir = catalogue_folder();
-    std::lock_guard<std::mutex> lock(mutex);
-    if (auto it = opened.find(dir.string()); it != opened.end()) return it->second;
+// Opened catalogues, by folder (a test may point $PCB_CACHE_DIR elsewhere); extraction happens
+// inside make(), once however many threads ask.
+Memo<std::string, Catalogue>& opened_catalogues() {
+    static Memo<std::string, Catalogue> opened(8);
+    return opened;
+}
+
+Catalogue open_folder(const fs::path& dir) {
     std::error_code ec;
     if (!fs::exists(dir, ec)) extract(dir);
-    auto cat = std::make_shared<Catalogue>();
-    cat->dir = dir.string();
+    Catalogue cat;
+    cat.dir = dir.string();
     uintmax_t recorded_size = 0;
     const fs::path index = dir / "index.json";
-    if (!read_index(index, cat->entries, recorded_size)) {
+    if (!read_index(index, cat.entries, recorded_size)) {
         // Written by another catalogue version (or removed): index the extracted files again.
         recorded_size = file_size_or_zero(cgal_data_archive());
-        cat->entries = scan(dir);
-        atomic_write_string(index.string(), index_text(cat->entries, recorded_size));
+        cat.entries = scan(dir);
+        atomic_write_string(index.string(), index_text(cat.entries, recorded_size));
     }
     const uintmax_t size = file_size_or_zero(cgal_data_archive());
     if (size != 0 && recorded_size != 0 && size != recorded_size)
         throw Error("mesh catalogue: " + dir.string() + " was extracted from an archive of " +
                     std::to_string(recorded_size) + " bytes, but " + cgal_data_archive() + " has " +
                     std::to_string(size) + "; delete " + dir.string() + " to extract it again");
-    for (size_t i = 0; i < cat->entries.size(); ++i) {
-        const auto& e = cat->entries[i];
-        (e.kind == CatalogueKind::mesh ? cat->mesh : cat->points)[e.name] = i;
+    for (size_t i = 0; i < cat.entries.size(); ++i) {
+        const auto& e = cat.entries[i];
+        (e.kind == CatalogueKind::mesh ? cat.mesh : cat.points)[e.name] = i;
     }
-    opened[dir.string()] = cat;
     return cat;
+}
+
+std::shared_ptr<const Catalogue> open_catalogue() {
+    const fs::path dir = catalogue_folder();
+    return opened_catalogues().get(dir.string(), [&] { return open_folder(dir); });
 }
 
 const CatalogueEntry& find_entry(const Catalogue& cat, const std::string& name,
@@ -294,37 +300,39 @@ const CatalogueEntry& find_entry(const Catalogue& cat, const std::string& name,
     throw Error(msg + "; known: " + known);
 }
 
-template <class T, class Load>
-std::shared_ptr<const T> load_once(const std::string& path, Load load) {
-    static std::mutex mutex;
-    static std::map<std::string, std::shared_ptr<const T>> loaded;  // by file path
-    std::lock_guard<std::mutex> lock(mutex);
-    auto& slot = loaded[path];
-    if (!slot) slot = std::make_shared<const T>(load(path));
-    return slot;
+// Loaded meshes and point sets by file path: the catalogue's files are a few MB each, and a
+// sweep uses a handful.
+Memo<std::string, Mesh>& loaded_meshes() {
+    static Memo<std::string, Mesh> loaded(64);
+    return loaded;
+}
+Memo<std::string, Cloud>& loaded_points() {
+    static Memo<std::string, Cloud> loaded(64);
+    return loaded;
 }
 
 }  // namespace
 
-const std::vector<std::string>& catalogue_names() {
-    static const std::vector<std::string> names = [] {
-        std::vector<std::string> out;
-        try {
-            for (const auto& e : open_catalogue()->entries)
-                if (e.kind == CatalogueKind::mesh && e.readable()) out.push_back(e.name);
-        } catch (const std::exception&) {
-            out.clear();  // no archive: loading a mesh raises the error naming the package
-        }
-        return out;
-    }();
-    return names;
+std::vector<std::string> catalogue_names() {
+    std::vector<std::string> out;
+    try {
+        for (const auto& e : open_catalogue()->entries)
+            if (e.kind == CatalogueKind::mesh && e.readable()) out.push_back(e.name);
+    } catch (const std::exception&) {
+        out.clear();  // no archive: loading a mesh raises the error naming the package
+    }
+    return out;
+}
+
+Constraint catalogue_mesh_name() {
+    return one_of_lazy(catalogue_names, "one of the catalogue meshes (pcbench list datasets)");
 }
 
 std::vector<std::string> catalogue_mesh_list(const std::string& list, const std::string& who,
                                              bool allow_repeats) {
     std::vector<std::string> out;
     if (list.find_first_not_of(" \t") == std::string::npos) return out;
-    const auto& known = catalogue_names();
+    const auto known = catalogue_names();
     for (size_t pos = 0;;) {
         const size_t comma = list.find(',', pos);
         const std::string entry =
@@ -357,8 +365,8 @@ std::string catalogue_mesh_path(const std::string& name) {
 }
 
 std::shared_ptr<const Mesh> catalogue_mesh(const std::string& name) {
-    return load_once<Mesh>(catalogue_mesh_path(name),
-                           [](const std::string& p) { return read_mesh(p); });
+    const std::string path = catalogue_mesh_path(name);
+    return loaded_meshes().get(path, [&] { return read_mesh(path); });
 }
 
 std::string catalogue_points_path(const std::string& name) {
@@ -367,8 +375,8 @@ std::string catalogue_points_path(const std::string& name) {
 }
 
 std::shared_ptr<const Cloud> catalogue_points(const std::string& name) {
-    return load_once<Cloud>(catalogue_points_path(name),
-                            [](const std::string& p) { return read_points_file(p); });
+    const std::string path = catalogue_points_path(name);
+    return loaded_points().get(path, [&] { return read_points_file(path); });
 }
 
 }  // namespace pcb

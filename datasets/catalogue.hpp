@@ -30,13 +30,14 @@
 // lines than declared), points_3/kitten.off (an OFF point set) and points_3/triangles.xyz
 // (9 columns).
 //
-// Loaded meshes and point sets are kept in memory (per file, thread-safe).
+// Loaded meshes and point sets are kept in memory (per file, thread-safe; core/memo.hpp).
 #pragma once
 
 #include <memory>
 #include <string>
 #include <vector>
 
+#include "core/params.hpp"
 #include "core/types.hpp"
 
 namespace pcb {
@@ -56,11 +57,14 @@ struct CatalogueEntry {
     bool readable() const { return error.empty(); }
 };
 
-/// Names of the readable meshes, sorted: the choice list of generators' mesh parameters. Taken
-/// from the index (extracting the catalogue on the very first call). Never throws: empty when the
-/// archive is missing or cannot be extracted (any name then validates, and loading it raises the
-/// catalogue's error naming the package).
-const std::vector<std::string>& catalogue_names();
+/// Names of the readable meshes, sorted. Taken from the index (extracting the catalogue on the
+/// very first call). Never throws: empty when the archive is missing or cannot be extracted (any
+/// name then validates, and loading it raises the catalogue's error naming the package).
+std::vector<std::string> catalogue_names();
+
+/// The constraint of a parameter naming a catalogue mesh: checked against catalogue_names() when
+/// a value is validated, so registering such a parameter reads nothing.
+Constraint catalogue_mesh_name();
 
 /// The mesh names of a comma-separated list parameter ("bunny00, cow"), trimmed, in order; an
 /// empty string gives none. Throws pcb::ManifestError "<who>: ..." for an empty entry, a repeated

@@ -104,8 +104,25 @@ LidarModel street_lidar(const Params& p) {
 
 namespace {
 
-const bool registered = Registry::get().add(DatasetInfo{
+// The sensor's and the layout's defaults are the structs' (datasets/lidar.hpp,
+// datasets/street_scene.hpp), written once there.
+const LidarModel kLidar;
+const StreetLayout kLayout;
+
+PCB_REGISTER_GENERATOR(
     "lidar_street",
+    sequence_source(
+        [](const Params& p) {
+            std::vector<std::string> ids;
+            for (int i = 0; i < p.integer("scans"); ++i) ids.push_back(scan_id(i));
+            return ids;
+        },
+        make_scan,
+        [](const Params& p) {
+            std::vector<Pose> poses;
+            for (int i = 0; i < p.integer("scans"); ++i) poses.push_back(street_scan_pose(p, i));
+            return poses;
+        }),
     1,
     "KITTI-like LiDAR scans along a street (ground, road with kerbs and sidewalks, buildings, "
     "parked cars, street lights, signs, trees; 40 m blocks laid out by layout_seed): an "
@@ -115,38 +132,28 @@ const bool registered = Registry::get().add(DatasetInfo{
     "reflectance x |cos incidence|; gt = the exact hit of every return with its normal; pose = "
     "T_world_sensor. random_yaw = Oxford-like (a uniform random heading per scan). Pair scans in "
     "the manifest: \"pairs\": {\"max_distance_m\": 10}",
-    {param("scans", 100, at_least(1), "number of scans", "scans"),
-     param("spacing_m", 2.0, positive(), "distance between consecutive scans along the road", "m"),
-     param("lateral_jitter_m", 0.25, in_range(0.0, 1.0),
-           "sideways offset of each scan from the lane centre, uniform in +-this", "m"),
-     param("yaw_jitter_deg", 2.0, in_range(0.0, 180.0),
-           "heading of each scan about the road direction, uniform in +-this", "deg"),
-     param("random_yaw", false,
-           "Oxford-like: each scan also turns by a uniform random angle about the up axis (the "
-           "positions stay the same)"),
-     param("sensor_height_m", 1.73, in_range(0.5, 4.0), "LiDAR height above the road", "m"),
-     param("layout_seed", 1, at_least(0),
-           "seed of the street layout and of the scan poses (not of the noise)"),
-     param("noise", true, "Gaussian range noise (false: exact ranges)"),
-     param("range_noise_m", 0.02, at_least(0.0), "sigma of the range noise along the beam", "m"),
-     param("max_range_m", 120.0, in_range(1.0, 1000.0),
-           "farthest return; the street reaches this far beyond the first and last scan", "m"),
-     param("azimuth_step_deg", 0.17, in_range(0.01, 90.0),
-           "horizontal step, rounded so that round(360/step) columns close the turn", "deg"),
-     param("beams", 64, in_range(1, 512), "laser channels, evenly from -24.9 to +2 deg"),
-     param("input_normals", false, "give the input cloud the ground-truth normals"),
-     param("with_mesh", false, "keep the street mesh (in the scan's frame) as the item's mesh")},
-    [](const Params& p) {
-        std::vector<std::string> ids;
-        for (int i = 0; i < p.integer("scans"); ++i) ids.push_back(scan_id(i));
-        return ids;
-    },
-    make_scan,
-    [](const Params& p) {
-        std::vector<Pose> poses;
-        for (int i = 0; i < p.integer("scans"); ++i) poses.push_back(street_scan_pose(p, i));
-        return poses;
-    }});
+    param("scans", 100, at_least(1), "number of scans", "scans"),
+    param("spacing_m", 2.0, positive(), "distance between consecutive scans along the road", "m"),
+    param("lateral_jitter_m", 0.25, in_range(0.0, 1.0),
+          "sideways offset of each scan from the lane centre, uniform in +-this", "m"),
+    param("yaw_jitter_deg", 2.0, in_range(0.0, 180.0),
+          "heading of each scan about the road direction, uniform in +-this", "deg"),
+    param("random_yaw", false,
+          "Oxford-like: each scan also turns by a uniform random angle about the up axis (the "
+          "positions stay the same)"),
+    param("sensor_height_m", 1.73, in_range(0.5, 4.0), "LiDAR height above the road", "m"),
+    param("layout_seed", static_cast<int>(kLayout.seed), at_least(0),
+          "seed of the street layout and of the scan poses (not of the noise)"),
+    param("noise", kLidar.noise, "Gaussian range noise (false: exact ranges)"),
+    param("range_noise_m", kLidar.range_noise_m, at_least(0.0),
+          "sigma of the range noise along the beam", "m"),
+    param("max_range_m", kLidar.max_range_m, in_range(1.0, 1000.0),
+          "farthest return; the street reaches this far beyond the first and last scan", "m"),
+    param("azimuth_step_deg", kLidar.azimuth_step_deg, in_range(0.01, 90.0),
+          "horizontal step, rounded so that round(360/step) columns close the turn", "deg"),
+    param("beams", kLidar.beams, in_range(1, 512), "laser channels, evenly from -24.9 to +2 deg"),
+    param("input_normals", false, "give the input cloud the ground-truth normals"),
+    param("with_mesh", false, "keep the street mesh (in the scan's frame) as the item's mesh"));
 
 }  // namespace
 }  // namespace pcb

@@ -150,21 +150,16 @@ DatasetItem make_item(const Params& p, const std::string& item, uint64_t /*seed*
     throw Error(std::string(kWho) + ": pair '" + item + "' is not listed in " + l.log);
 }
 
-const bool registered = Registry::get().add(DatasetInfo{
-    kWho,
-    1,
+PCB_REGISTER_LOADER(
+    kWho, items_source(items, make_item), 1,
     "3DMatch / Redwood fragment pairs loader: <root>/cloud_bin_<N>.ply and a gt.log (per pair a "
     "line 'i j n', then the 4x4 matrix M in 4 lines; M maps fragment j into fragment i's frame, "
     "as written by Open3D's and FCGF's 3DMatch benchmarks); items 'i-j' = the pairs of gt.log in "
     "file order; A (target, input) = cloud_bin_i, B (source, input_b) = cloud_bin_j, T_ab = M. "
     "3DMatch benchmark layout: root = <scene>, gt_log = ../<scene>-evaluation/gt.log",
-    {param("root", "", any(), "folder holding the fragments cloud_bin_<N>.ply"),
-     param("gt_log", "gt.log", any(),
-           "ground-truth pairs file (relative paths are taken under root)")},
-    items,
-    make_item,
-    {},
-    /*loader=*/true});
+    param("root", "", any(), "folder holding the fragments cloud_bin_<N>.ply"),
+    param("gt_log", "gt.log", any(),
+          "ground-truth pairs file (relative paths are taken under root)"));
 
 }  // namespace
 }  // namespace pcb

@@ -75,22 +75,17 @@ DatasetItem make_item(const Params& p, const std::string& item, uint64_t /*seed*
     return out;
 }
 
-const bool registered = Registry::get().add(DatasetInfo{
-    kWho,
-    1,
+PCB_REGISTER_LOADER(
+    kWho, sequence_source(items, make_item, poses), 1,
     "folder of clouds loader: items = the files of <root> matching pattern, sorted by name "
     "(format by extension: .ply .pcd .xyz .txt .bin); optional poses file (T_world_view per "
     "cloud): one line per cloud of 12 numbers (3x4 [R|t] row by row, KITTI) or 16 (4x4 row by "
     "row), in sorted file order, or lines led by the file name; '#' comments",
-    {param("root", "", any(), "folder holding the cloud files"),
-     param("pattern", "*.ply,*.pcd,*.xyz", any(),
-           "comma-separated file-name globs (* and ?) selecting the clouds"),
-     param("poses", "", any(),
-           "poses file (relative paths are taken under root; empty = no poses)")},
-    items,
-    make_item,
-    poses,
-    /*loader=*/true});
+    param("root", "", any(), "folder holding the cloud files"),
+    param("pattern", "*.ply,*.pcd,*.xyz", any(),
+          "comma-separated file-name globs (* and ?) selecting the clouds"),
+    param("poses", "", any(),
+          "poses file (relative paths are taken under root; empty = no poses)"));
 
 }  // namespace
 }  // namespace pcb

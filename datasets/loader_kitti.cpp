@@ -138,24 +138,19 @@ DatasetItem make_item(const Params& p, const std::string& item, uint64_t /*seed*
     return out;
 }
 
-const bool registered = Registry::get().add(DatasetInfo{
-    kWho,
-    1,
+PCB_REGISTER_LOADER(
+    kWho, sequence_source(items, make_item, poses), 1,
     "KITTI odometry loader: <root>/sequences/<sequence>/velodyne/<NNNNNN>.bin (float32 x y z "
     "reflectance; reflectance -> intensity), <root>/sequences/<sequence>/calib.txt ('Tr:' = "
     "T_cam0_velo), <root>/poses/<sequence>.txt (line k = camera-0 pose P_k, 3x4 row-major); "
     "items = scan numbers '000000'...; pose = T_world_velo = Tr^-1 * P_k * Tr (world = velodyne "
     "frame of scan 0); sequences without a poses file (11-21) load without poses and cannot be "
     "paired",
-    {param("root", "", any(), "folder holding sequences/ and poses/ (KITTI odometry dataset/)"),
-     param("sequence", "00", any(), "sequence folder name, two digits (00-21)"),
-     param("first", 0, at_least(0), "first scan number"),
-     param("last", -1, at_least(-1), "last scan number, inclusive (-1 = the last scan)"),
-     param("step", 1, at_least(1), "scan stride: every step-th scan from first")},
-    items,
-    make_item,
-    poses,
-    /*loader=*/true});
+    param("root", "", any(), "folder holding sequences/ and poses/ (KITTI odometry dataset/)"),
+    param("sequence", "00", any(), "sequence folder name, two digits (00-21)"),
+    param("first", 0, at_least(0), "first scan number"),
+    param("last", -1, at_least(-1), "last scan number, inclusive (-1 = the last scan)"),
+    param("step", 1, at_least(1), "scan stride: every step-th scan from first"));
 
 }  // namespace
 }  // namespace pcb

@@ -84,32 +84,32 @@ DatasetItem make_item(const Params& p, const std::string& item, uint64_t /*seed*
     return out;
 }
 
-const bool registered = Registry::get().add(DatasetInfo{
-    kWho,
-    1,
+// The sampling and pair defaults are RotatedPairOptions' (datasets/rotated_pair.hpp), written
+// once there.
+const RotatedPairOptions kPair{};
+
+PCB_REGISTER_LOADER(
+    kWho, items_source(items, make_item), 1,
     "ModelNet40 loader: <root>/<class>/<split>/<class>_<NNNN>.off (ModelNet40.zip; 'OFF' glued "
     "to the counts line is accepted); items '<class>/<stem>'; input = points uniform on the "
     "(unit-sphere normalised) mesh with normals, gt = the clean sample, mesh = the mesh; with "
     "pairs=true a rotated pair as in object_pairs: B = an independent sample rotated by R, T_ab "
     "= R^-1; samples and R come from sample_seed and the item id, not the run seed",
-    {param("root", "", any(), "ModelNet40 folder holding one sub-folder per class"),
-     param("split", "test", one_of({"train", "test"}), "which split sub-folder to read"),
-     param("classes", "", any(), "comma-separated class names (empty = every class folder)"),
-     param("per_class", 0, at_least(0),
-           "at most this many shapes per class, the first by name "
-           "(0 = all)"),
-     param("points", 2048, at_least(1), "points sampled per view", "points"),
-     param("normalize", true, "scale each mesh into the unit sphere about its vertex centroid"),
-     param("pairs", false, "make each item a rotated pair (registration) instead of one cloud"),
-     param("max_rotation_deg", 180.0, in_range(0.0, 180.0),
-           "pairs: largest rotation angle of B (180 = any rotation)", "deg"),
-     param("noise_sigma", 0.0, at_least(0.0), "std of isotropic Gaussian noise on the input(s)",
-           "mesh units"),
-     param("sample_seed", 0, at_least(0), "seed of the samples, noise and rotations")},
-    items,
-    make_item,
-    {},
-    /*loader=*/true});
+    param("root", "", any(), "ModelNet40 folder holding one sub-folder per class"),
+    param("split", "test", one_of({"train", "test"}), "which split sub-folder to read"),
+    param("classes", "", any(), "comma-separated class names (empty = every class folder)"),
+    param("per_class", 0, at_least(0),
+          "at most this many shapes per class, the first by name "
+          "(0 = all)"),
+    param("points", static_cast<int>(kPair.points), at_least(1), "points sampled per view",
+          "points"),
+    param("normalize", true, "scale each mesh into the unit sphere about its vertex centroid"),
+    param("pairs", false, "make each item a rotated pair (registration) instead of one cloud"),
+    param("max_rotation_deg", kPair.max_rotation_deg, in_range(0.0, 180.0),
+          "pairs: largest rotation angle of B (180 = any rotation)", "deg"),
+    param("noise_sigma", kPair.noise_sigma, at_least(0.0),
+          "std of isotropic Gaussian noise on the input(s)", "mesh units"),
+    param("sample_seed", 0, at_least(0), "seed of the samples, noise and rotations"));
 
 }  // namespace
 }  // namespace pcb

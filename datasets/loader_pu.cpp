@@ -68,22 +68,17 @@ DatasetItem make_item(const Params& p, const std::string& item, uint64_t /*seed*
     return out;
 }
 
-const bool registered = Registry::get().add(DatasetInfo{
-    kWho,
-    1,
+PCB_REGISTER_LOADER(
+    kWho, items_source(items, make_item), 1,
     "upsampling test folders (PU-GAN / PU1K) loader: items = stems of <input_dir>/*.xyz; gt = "
     "<gt_dir>/<stem>.xyz, mesh = <mesh_dir>/<stem>.off (each optional, but when the folder is "
     "given every stem needs its file). PU1K: input_dir = PU1K/test/input_2048/input_2048, gt_dir "
     "= PU1K/test/input_2048/gt_8192, mesh_dir = PU1K/test/original_meshes. PU-GAN: mesh_dir = "
     "PU-GAN/data/test (the 27 test meshes), input_dir/gt_dir = the point sets generated from "
     "them, e.g. PU-GAN/test_pointcloud/input_2048_4X/input_2048 and .../gt_8192",
-    {param("input_dir", "", any(), "folder of the input point sets <stem>.xyz"),
-     param("gt_dir", "", any(), "folder of the ground-truth point sets <stem>.xyz (empty = none)"),
-     param("mesh_dir", "", any(), "folder of the meshes <stem>.off (empty = none)")},
-    items,
-    make_item,
-    {},
-    /*loader=*/true});
+    param("input_dir", "", any(), "folder of the input point sets <stem>.xyz"),
+    param("gt_dir", "", any(), "folder of the ground-truth point sets <stem>.xyz (empty = none)"),
+    param("mesh_dir", "", any(), "folder of the meshes <stem>.off (empty = none)"));
 
 }  // namespace
 }  // namespace pcb

@@ -10,13 +10,14 @@
 #include <cstdlib>
 #include <filesystem>
 #include <map>
-#include <mutex>
 #include <sstream>
+#include <tuple>
 
 #include "core/error.hpp"
 #include "core/fs.hpp"
 #include "core/hash.hpp"
 #include "core/io.hpp"
+#include "core/memo.hpp"
 #include "core/pose_io.hpp"
 
 namespace pcb {
@@ -192,27 +193,15 @@ std::vector<PoseLine> read_poses_file(const std::string& path) {
 }
 
 std::shared_ptr<const std::vector<PoseLine>> read_poses_file_cached(const std::string& path) {
-    struct Entry {
-        uintmax_t size = 0;
-        fs::file_time_type mtime;
-        std::shared_ptr<const std::vector<PoseLine>> lines;
-    };
-    static std::mutex mutex;
-    static std::map<std::string, Entry> cache;
+    // Keyed by path, size and modification time: an edited file is read again.
+    using Key = std::tuple<std::string, uintmax_t, int64_t>;
+    static Memo<Key, std::vector<PoseLine>> cache(16);
     std::error_code ec;
     const uintmax_t size = fs::file_size(path, ec);
     const fs::file_time_type mtime = ec ? fs::file_time_type{} : fs::last_write_time(path, ec);
     if (ec) return std::make_shared<const std::vector<PoseLine>>(read_poses_file(path));
-    {
-        const std::lock_guard<std::mutex> lock(mutex);
-        const auto it = cache.find(path);
-        if (it != cache.end() && it->second.size == size && it->second.mtime == mtime)
-            return it->second.lines;
-    }
-    auto lines = std::make_shared<const std::vector<PoseLine>>(read_poses_file(path));
-    const std::lock_guard<std::mutex> lock(mutex);
-    cache[path] = Entry{size, mtime, lines};
-    return lines;
+    const Key key{path, size, static_cast<int64_t>(mtime.time_since_epoch().count())};
+    return cache.get(key, [&] { return read_poses_file(path); });
 }
 
 std::vector<Pose> poses_for_files(const std::vector<PoseLine>& lines, const std::string& path,

@@ -26,20 +26,20 @@ DatasetItem make_item(const Params& p, const std::string& item, uint64_t seed) {
     return out;
 }
 
-const bool registered = Registry::get().add(DatasetInfo{
+PCB_REGISTER_GENERATOR(
     "mesh_sample",
+    items_source([](const Params& p) { return std::vector<std::string>{p.str("mesh")}; },
+                 make_item),
     1,
     "points sampled uniformly from a mesh of the CGAL catalogue (package libcgal-demo), plus "
     "Gaussian noise; ground truth = a clean sample and the mesh",
-    {param("mesh", "bunny00", one_of(catalogue_names()), "catalogue mesh name"),
-     param("points", 2048, at_least(1), "input points", "points"),
-     param("gt_points", 8192, at_least(1), "ground-truth points (a separate clean sample)",
-           "points"),
-     param("noise_sigma", 0.0, at_least(0.0), "std of isotropic Gaussian noise on the input",
-           "mesh units"),
-     param("normalize", false, "scale the mesh into the unit sphere about its vertex centroid")},
-    [](const Params& p) { return std::vector<std::string>{p.str("mesh")}; },
-    make_item});
+    param("mesh", "bunny00", catalogue_mesh_name(), "catalogue mesh name"),
+    param("points", 2048, at_least(1), "input points", "points"),
+    param("gt_points", 8192, at_least(1), "ground-truth points (a separate clean sample)",
+          "points"),
+    param("noise_sigma", 0.0, at_least(0.0), "std of isotropic Gaussian noise on the input",
+          "mesh units"),
+    param("normalize", false, "scale the mesh into the unit sphere about its vertex centroid"));
 
 }  // namespace
 }  // namespace pcb

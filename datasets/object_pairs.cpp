@@ -44,33 +44,34 @@ DatasetItem make_item(const Params& p, const std::string& item, uint64_t seed) {
     return make_rotated_pair(std::move(mesh), o, derive_seed(seed, item), item);
 }
 
-const bool registered = Registry::get().add(DatasetInfo{
-    "object_pairs",
-    1,
+// The pair's defaults are RotatedPairOptions' (datasets/rotated_pair.hpp), written once there.
+const RotatedPairOptions kPair{};
+
+PCB_REGISTER_GENERATOR(
+    "object_pairs", items_source(items, make_item), 1,
     "ModelNet-like registration pairs on CGAL catalogue meshes (package libcgal-demo): items "
     "'<mesh>/<k>'; A (target) = a uniform surface sample (with normals) or a structured-light "
     "scan (mode) of the mesh, B (source) = an independent sample or scan rotated by R about a "
     "uniformly random axis by an angle uniform in "
     "[0, max_rotation_deg]; T_ab = R^-1 maps B into A; gt = A's clean sample, mesh = the mesh "
     "in A's frame",
-    {param("meshes", kDefaultMeshes, any(), "comma-separated catalogue mesh names"),
-     param("points", 2048, at_least(1), "points per view", "points"),
-     param("normalize", true, "scale each mesh into the unit sphere about its vertex centroid"),
-     param("max_rotation_deg", 180.0, in_range(0.0, 180.0),
-           "largest rotation angle of B (180 = any rotation)", "deg"),
-     param("noise_sigma", 0.0, at_least(0.0), "std of isotropic Gaussian noise added to both views",
-           "mesh units"),
-     param("pairs_per_mesh", 1, at_least(1), "pairs per mesh (each with its own samples and R)"),
-     param("mode", "sampled", one_of(pair_mode_names()),
-           "how a view is made: sampled = uniform surface points (with normals); scanned = a "
-           "structured-light scan from a random direction (partial overlap, noise along the ray "
-           "x scan_sigma, outliers, holes, no normals)"),
-     param("scan_sigma", 0.002, at_least(0.0),
-           "scanned: noise along the ray, in bounding radii of the mesh"),
-     param("scan_outlier_fraction", 0.005, in_range(0.0, 1.0),
-           "scanned: outliers added, as a fraction of the returns")},
-    items,
-    make_item});
+    param("meshes", kDefaultMeshes, any(), "comma-separated catalogue mesh names"),
+    param("points", static_cast<int>(kPair.points), at_least(1), "points per view", "points"),
+    param("normalize", true, "scale each mesh into the unit sphere about its vertex centroid"),
+    param("max_rotation_deg", kPair.max_rotation_deg, in_range(0.0, 180.0),
+          "largest rotation angle of B (180 = any rotation)", "deg"),
+    param("noise_sigma", kPair.noise_sigma, at_least(0.0),
+          "std of isotropic Gaussian noise added to both views", "mesh units"),
+    param("pairs_per_mesh", 1, at_least(1), "pairs per mesh (each with its own samples and R)"),
+    param("mode", pair_mode_names()[static_cast<size_t>(kPair.mode)].c_str(),
+          one_of(pair_mode_names()),
+          "how a view is made: sampled = uniform surface points (with normals); scanned = a "
+          "structured-light scan from a random direction (partial overlap, noise along the ray "
+          "x scan_sigma, outliers, holes, no normals)"),
+    param("scan_sigma", kPair.scan_sigma, at_least(0.0),
+          "scanned: noise along the ray, in bounding radii of the mesh"),
+    param("scan_outlier_fraction", kPair.scan_outlier_fraction, in_range(0.0, 1.0),
+          "scanned: outliers added, as a fraction of the returns"));
 
 }  // namespace
 }  // namespace pcb

@@ -227,8 +227,23 @@ DepthCameraModel room_camera(const Params& p) {
 
 namespace {
 
-const bool registered = Registry::get().add(DatasetInfo{
+// The sensor's defaults are DepthCameraModel's (datasets/depth_camera.hpp), written once there.
+const DepthCameraModel kCamera{};
+
+PCB_REGISTER_GENERATOR(
     "room_scan",
+    sequence_source(
+        [](const Params& p) {
+            std::vector<std::string> ids;
+            for (int i = 0; i < p.integer("views"); ++i) ids.push_back(view_id(i));
+            return ids;
+        },
+        make_view,
+        [](const Params& p) {
+            std::vector<Pose> poses;
+            for (int i = 0; i < p.integer("views"); ++i) poses.push_back(room_view_pose(p, i));
+            return poses;
+        }),
     1,
     "a furnished, coloured room (floor, walls, posters, boxes, cylinders, catalogue meshes) seen "
     "by a Kinect-like depth camera (640x480, f = 580 px, 0.5-5 m, sigma_z = 1.425e-3 z^2, "
@@ -237,50 +252,40 @@ const bool registered = Registry::get().add(DatasetInfo{
     "view_000.. in the camera frame (x right, y down, z forward) with colours; gt = the exact "
     "surface point of every return with its normal; pose = T_world_camera. Pair views in the "
     "manifest: \"pairs\": {\"gap\": 1}",
-    {param("views", 90, at_least(1), "number of views", "views"),
-     param("step_deg", 4.0, in_range(-360.0, 360.0), "arm rotation between consecutive views",
-           "deg"),
-     param("image_scale", 1.0, in_open_closed(0.0, 4.0),
-           "image size factor: 1 = 640x480, 0.5 = 320x240 (focal length scaled alike)"),
-     param("noise", true,
-           "sensor noise, disparity quantisation and flying pixels (false: exact depths)"),
-     param("sigma_z_coeff", 1.425e-3, at_least(0.0), "depth noise sigma_z = coeff * z^2", "1/m"),
-     param("disparity_step_px", 0.125, at_least(0.0),
-           "disparity quantisation step (0 = none); baseline 7.5 cm", "px"),
-     param("flying_prob", 0.5, in_range(0.0, 1.0),
-           "probability that a pixel at a depth edge (jump > 0.1 m to a 4-neighbour) returns a "
-           "depth mixed between foreground and background"),
-     param("max_incidence_deg", 80.0, in_range(0.0, 90.0),
-           "no return where the ray meets the surface at a larger angle to its normal", "deg"),
-     param("min_range_m", 0.5, at_least(0.0), "nearest depth that returns", "m"),
-     param("max_range_m", 5.0, positive(), "farthest depth that returns", "m"),
-     param("room_width_m", 6.0, positive(), "room extent along x", "m"),
-     param("room_depth_m", 5.0, positive(), "room extent along y", "m"),
-     param("room_height_m", 2.7, positive(), "floor to ceiling", "m"),
-     param("boxes", 8, at_least(0), "boxes on the floor (catalogue objects stand on them)"),
-     param("cylinders", 4, at_least(0), "cylinders on the floor"),
-     param("objects", "bunny00,cow,elephant,camel", any(),
-           "comma-separated catalogue meshes placed in the room (radius 0.18-0.3 m)"),
-     param("layout_seed", 1, at_least(0), "seed of the room layout and colours (not the noise)"),
-     param("arm_radius_m", 0.3, at_least(0.0), "camera distance from the rotation axis", "m"),
-     param("pivot_x_m", 0.3, any(), "rotation axis x, from the room centre", "m"),
-     param("pivot_y_m", -0.2, any(), "rotation axis y, from the room centre", "m"),
-     param("camera_height_m", 1.2, positive(), "camera height above the floor", "m"),
-     param("pitch_deg", -12.0, in_range(-89.0, 89.0),
-           "camera pitch (negative looks down); the camera looks away from the axis", "deg"),
-     param("input_normals", false, "give the input cloud the ground-truth normals"),
-     param("with_mesh", false, "keep the room mesh (in the view's frame) as the item's mesh")},
-    [](const Params& p) {
-        std::vector<std::string> ids;
-        for (int i = 0; i < p.integer("views"); ++i) ids.push_back(view_id(i));
-        return ids;
-    },
-    make_view,
-    [](const Params& p) {
-        std::vector<Pose> poses;
-        for (int i = 0; i < p.integer("views"); ++i) poses.push_back(room_view_pose(p, i));
-        return poses;
-    }});
+    param("views", 90, at_least(1), "number of views", "views"),
+    param("step_deg", 4.0, in_range(-360.0, 360.0), "arm rotation between consecutive views",
+          "deg"),
+    param("image_scale", 1.0, in_open_closed(0.0, 4.0),
+          "image size factor: 1 = 640x480, 0.5 = 320x240 (focal length scaled alike)"),
+    param("noise", kCamera.noise,
+          "sensor noise, disparity quantisation and flying pixels (false: exact depths)"),
+    param("sigma_z_coeff", kCamera.sigma_z_coeff, at_least(0.0),
+          "depth noise sigma_z = coeff * z^2", "1/m"),
+    param("disparity_step_px", kCamera.disparity_step_px, at_least(0.0),
+          "disparity quantisation step (0 = none); baseline 7.5 cm", "px"),
+    param("flying_prob", kCamera.flying_prob, in_range(0.0, 1.0),
+          "probability that a pixel at a depth edge (jump > 0.1 m to a 4-neighbour) returns a "
+          "depth mixed between foreground and background"),
+    param("max_incidence_deg", kCamera.max_incidence_deg, in_range(0.0, 90.0),
+          "no return where the ray meets the surface at a larger angle to its normal", "deg"),
+    param("min_range_m", kCamera.min_range_m, at_least(0.0), "nearest depth that returns", "m"),
+    param("max_range_m", kCamera.max_range_m, positive(), "farthest depth that returns", "m"),
+    param("room_width_m", 6.0, positive(), "room extent along x", "m"),
+    param("room_depth_m", 5.0, positive(), "room extent along y", "m"),
+    param("room_height_m", 2.7, positive(), "floor to ceiling", "m"),
+    param("boxes", 8, at_least(0), "boxes on the floor (catalogue objects stand on them)"),
+    param("cylinders", 4, at_least(0), "cylinders on the floor"),
+    param("objects", "bunny00,cow,elephant,camel", any(),
+          "comma-separated catalogue meshes placed in the room (radius 0.18-0.3 m)"),
+    param("layout_seed", 1, at_least(0), "seed of the room layout and colours (not the noise)"),
+    param("arm_radius_m", 0.3, at_least(0.0), "camera distance from the rotation axis", "m"),
+    param("pivot_x_m", 0.3, any(), "rotation axis x, from the room centre", "m"),
+    param("pivot_y_m", -0.2, any(), "rotation axis y, from the room centre", "m"),
+    param("camera_height_m", 1.2, positive(), "camera height above the floor", "m"),
+    param("pitch_deg", -12.0, in_range(-89.0, 89.0),
+          "camera pitch (negative looks down); the camera looks away from the axis", "deg"),
+    param("input_normals", false, "give the input cloud the ground-truth normals"),
+    param("with_mesh", false, "keep the room mesh (in the view's frame) as the item's mesh"));
 
 }  // namespace
 }  // namespace pcb

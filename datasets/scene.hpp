@@ -6,10 +6,10 @@
 #include <cstdint>
 #include <map>
 #include <memory>
-#include <mutex>
 #include <string>
 #include <vector>
 
+#include "core/memo.hpp"
 #include "core/types.hpp"
 
 namespace pcb {
@@ -47,18 +47,11 @@ struct Scene {
 };
 
 /// A generator's world (scene + ray caster) for `key`, built by `build()` once per process and
-/// shared by every view; at most 4 are kept (each call site has its own cache).
+/// shared by every view; the 4 most recently used are kept (one memo per World type).
 template <class World, class Build>
 std::shared_ptr<const World> cached_world(const std::string& key, Build build) {
-    static std::mutex mutex;
-    static std::map<std::string, std::shared_ptr<const World>> worlds;
-    std::lock_guard<std::mutex> lock(mutex);
-    auto it = worlds.find(key);
-    if (it != worlds.end()) return it->second;
-    if (worlds.size() >= 4) worlds.clear();  // bound the memory of long sessions
-    std::shared_ptr<const World> world = build();
-    worlds.emplace(key, world);
-    return world;
+    static Memo<std::string, World> worlds(4);
+    return worlds.get_shared(key, [&]() -> std::shared_ptr<const World> { return build(); });
 }
 
 /// The colour a + w·(b − a), channels rounded to nearest.

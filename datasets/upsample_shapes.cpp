@@ -16,10 +16,10 @@
 // and outlier settings, so a noisy variant is the clean one displaced, plus outliers.
 #include <algorithm>
 #include <map>
-#include <mutex>
 
 #include "core/error.hpp"
 #include "core/hash.hpp"
+#include "core/memo.hpp"
 #include "core/random.hpp"
 #include "core/registry.hpp"
 #include "datasets/catalogue.hpp"
@@ -54,13 +54,8 @@ std::vector<std::string> items(const Params& p) {
 }
 
 std::shared_ptr<const Mesh> normalised_mesh(const std::string& name) {
-    static std::mutex mutex;
-    static std::map<std::string, std::shared_ptr<const Mesh>> cache;
-    const auto raw = catalogue_mesh(name);
-    std::lock_guard<std::mutex> lock(mutex);
-    auto& slot = cache[name];
-    if (!slot) slot = std::make_shared<const Mesh>(normalize_unit_sphere(*raw));
-    return slot;
+    static Memo<std::string, Mesh> normalised(64);
+    return normalised.get(name, [&] { return normalize_unit_sphere(*catalogue_mesh(name)); });
 }
 
 Vec3f random_unit(std::mt19937_64& rng) {
@@ -125,37 +120,38 @@ DatasetItem make_item(const Params& p, const std::string& item, uint64_t seed) {
     return out;
 }
 
-const bool registered = Registry::get().add(DatasetInfo{
-    "upsample_shapes",
-    1,
+// The sample elimination's default is PoissonDiskOptions' (datasets/poisson_disk.hpp), written
+// once there.
+const PoissonDiskOptions kPoisson{};
+
+PCB_REGISTER_GENERATOR(
+    "upsample_shapes", items_source(items, make_item), 1,
     "PU-GAN-style upsampling data on CGAL catalogue meshes (package libcgal-demo), one item per "
     "shape: gt = Poisson-disk points (exact count, normals) on the mesh normalised to the unit "
     "sphere, input = a seeded uniform subset of gt_points/ratio of them, optionally with Gaussian "
     "noise and outliers; the normalised mesh is kept for NUC and deviation",
-    {param("shapes", kDefaultShapes, any(),
-           "comma-separated catalogue mesh names, one item each (pcbench list datasets lists "
-           "the catalogue)"),
-     param("gt_points", 8192, at_least(1),
-           "ground-truth points per shape: Poisson-disk (Yuksel's sample elimination) on the "
-           "normalised mesh",
-           "points"),
-     param("ratio", 4, at_least(1),
-           "upsampling ratio: the input is floor(gt_points / ratio) gt points, a uniformly random "
-           "subset without replacement"),
-     param("noise_sigma", 0.0, at_least(0.0),
-           "std of isotropic Gaussian noise added to each input coordinate (the mesh is "
-           "normalised to the unit sphere)",
-           "unit-sphere units"),
-     param("outlier_fraction", 0.0, in_range(0.0, 1.0),
-           "outliers added to the input, as a fraction of its count (rounded): uniform in the "
-           "mesh's bounding box enlarged by 10% about its centre; the input is then shuffled"),
-     param("normals", false,
-           "keep the ground-truth normals on the input (outliers get random unit normals)"),
-     param("poisson_init_factor", 5.0, at_least(1.0),
-           "initial uniform samples per gt point for the sample elimination (Open3D's "
-           "init_factor)")},
-    items,
-    make_item});
+    param("shapes", kDefaultShapes, any(),
+          "comma-separated catalogue mesh names, one item each (pcbench list datasets lists "
+          "the catalogue)"),
+    param("gt_points", 8192, at_least(1),
+          "ground-truth points per shape: Poisson-disk (Yuksel's sample elimination) on the "
+          "normalised mesh",
+          "points"),
+    param("ratio", 4, at_least(1),
+          "upsampling ratio: the input is floor(gt_points / ratio) gt points, a uniformly random "
+          "subset without replacement"),
+    param("noise_sigma", 0.0, at_least(0.0),
+          "std of isotropic Gaussian noise added to each input coordinate (the mesh is "
+          "normalised to the unit sphere)",
+          "unit-sphere units"),
+    param("outlier_fraction", 0.0, in_range(0.0, 1.0),
+          "outliers added to the input, as a fraction of its count (rounded): uniform in the "
+          "mesh's bounding box enlarged by 10% about its centre; the input is then shuffled"),
+    param("normals", false,
+          "keep the ground-truth normals on the input (outliers get random unit normals)"),
+    param("poisson_init_factor", kPoisson.init_factor, at_least(1.0),
+          "initial uniform samples per gt point for the sample elimination (Open3D's "
+          "init_factor)"));
 
 }  // namespace
 }  // namespace pcb

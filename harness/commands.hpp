@@ -7,7 +7,9 @@
 
 namespace pcb::cli {
 
-int list(const std::string& what);
+/// `what`: all, methods, filters, upsamplers, detectors, descriptors, aligners, metrics or
+/// datasets; `format`: text, or md (all only: docs/catalogue.md).
+int list(const std::string& what, const std::string& format = "text");
 int plan(const std::string& manifest, bool as_json);
 struct RunArgs {
     std::string manifest, out, shard;

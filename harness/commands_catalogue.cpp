@@ -1,15 +1,13 @@
-// list, apply, eval.
+// apply, eval.
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
-#include <set>
 
 #include "core/error.hpp"
 #include "core/io.hpp"
 #include "core/pose_io.hpp"
 #include "core/registry.hpp"
-#include "datasets/catalogue.hpp"
 #include "harness/commands.hpp"
 #include "harness/manifest.hpp"
 #include "metrics/cache.hpp"
@@ -17,16 +15,6 @@
 namespace pcb::cli {
 
 namespace {
-
-void print_params(const std::vector<ParamSpec>& params) {
-    for (const auto& p : params) {
-        std::cout << "    " << p.name << " (" << to_string(p.type) << ", default "
-                  << p.default_value.dump();
-        if (p.constraint.describe() != "any") std::cout << ", " << p.constraint.describe();
-        if (!p.unit.empty()) std::cout << ", " << p.unit;
-        std::cout << "): " << p.doc << "\n";
-    }
-}
 
 // --param errors are usage errors (exit 1), not manifest errors (exit 2).
 template <class Info>
@@ -38,89 +26,7 @@ Params resolve_cli_params(const Info& info, const std::vector<std::string>& para
     }
 }
 
-// `pcbench list datasets`: the generators, then the mesh catalogue from its index (extracted and
-// indexed on first use). A mesh parameter whose choices are the catalogue's mesh names says so
-// instead of printing them all.
-void list_datasets() {
-    std::cout << "DATASETS\n";
-    for (const auto& [name, d] : Registry::get().datasets()) {
-        std::cout << "  " << name << " [v" << d.version << "]: " << d.doc << "\n";
-        std::vector<ParamSpec> shown = d.params;
-        for (auto& p : shown)
-            if (!p.constraint.choices.empty() && p.constraint.choices == catalogue_names()) {
-                p.constraint.choices.clear();
-                p.doc += " (one of the catalogue meshes listed below)";
-            }
-        print_params(shown);
-    }
-    std::vector<CatalogueEntry> entries;
-    try {
-        entries = catalogue_entries();
-    } catch (const Error& e) {
-        std::cout << "CATALOGUE: unavailable: " << e.what() << "\n";
-        return;
-    }
-    size_t meshes = 0, points = 0, unreadable = 0;
-    for (const auto& e : entries) {
-        (e.kind == CatalogueKind::mesh ? meshes : points)++;
-        if (!e.readable()) ++unreadable;
-    }
-    std::cout << "CATALOGUE: " << meshes << " meshes and " << points << " point sets from "
-              << cgal_data_archive() << " (package libcgal-demo), extracted in " << catalogue_dir()
-              << "; " << unreadable << " files our readers cannot read\n";
-    char line[256];
-    std::snprintf(line, sizeof line, "  %-28s %-6s %9s %9s  %s\n", "name", "kind", "vertices",
-                  "faces", "file");
-    std::cout << line;
-    for (const auto& e : entries) {
-        if (e.readable()) {
-            const std::string v = std::to_string(e.vertices) +
-                                  (e.kind == CatalogueKind::points && e.normals ? "n" : "");
-            std::snprintf(line, sizeof line, "  %-28s %-6s %9s %9zu  %s\n", e.name.c_str(),
-                          to_string(e.kind), v.c_str(), e.faces, e.file.c_str());
-            std::cout << line;
-        } else {
-            std::snprintf(line, sizeof line, "  %-28s %-6s %9s %9s  %s: ", e.name.c_str(),
-                          to_string(e.kind), "-", "-", e.file.c_str());
-            const std::string prefix = e.file + ": ";  // the error names the file
-            const std::string why =
-                e.error.rfind(prefix, 0) == 0 ? e.error.substr(prefix.size()) : e.error;
-            std::cout << line << "unreadable: " << why << "\n";
-        }
-    }
-    std::cout << "  (vertices of a point set = points; 'n': the file has normals; faces = "
-                 "triangles after fan triangulation)\n";
-}
-
 }  // namespace
-
-int list(const std::string& what) {
-    const auto& reg = Registry::get();
-    if (what == "methods" || what == "all") {
-        std::cout << "METHODS\n";
-        for (const auto& [name, m] : reg.methods()) {
-            std::cout << "  " << name << " [" << to_string(m.kind) << ", v" << m.version
-                      << "]: " << m.doc << "\n";
-            print_params(m.params);
-        }
-    }
-    if (what == "metrics" || what == "all") {
-        std::cout << "METRICS\n";
-        for (const auto& [name, m] : reg.metrics()) {
-            std::cout << "  " << name << " [v" << m.version << "]: " << m.doc << "\n";
-            print_params(m.params);
-            for (const auto& o : m.outputs)
-                std::cout << "    -> " << o.name << " ("
-                          << (o.direction == Direction::none
-                                  ? std::string("no direction")
-                                  : std::string(to_string(o.direction)) + " is better")
-                          << ", " << (o.unit.empty() ? "unitless" : o.unit)
-                          << (o.timing ? ", timing" : "") << "): " << o.doc << "\n";
-        }
-    }
-    if (what == "datasets" || what == "all") list_datasets();
-    return 0;
-}
 
 int apply(const std::string& method, const std::string& input, const std::string& output,
           const std::vector<std::string>& params, uint64_t seed, int threads) {
@@ -128,8 +34,9 @@ int apply(const std::string& method, const std::string& input, const std::string
     if (!m)
         throw Error("unknown method '" + method +
                     "'; known: " + known_names(Registry::get().methods()));
-    if (!m->make_cloud_stage)
-        throw Error("method '" + method + "' does not map a cloud to a cloud");
+    if (!m->is_cloud_stage())
+        throw Error("method '" + method + "' is a " + to_string(m->kind()) +
+                    ", not a cloud -> cloud stage (a filter or upsampler)");
     const Params p = resolve_cli_params(*m, params);
     ReadReport rep;
     ReadOptions ro;

@@ -7,6 +7,7 @@
 #include "core/error.hpp"
 #include "core/registry.hpp"
 #include "harness/collect.hpp"
+#include "harness/labels.hpp"
 
 namespace pcb {
 

@@ -13,11 +13,19 @@ int main(int argc, char** argv) {
     app.require_subcommand(1);
     app.set_help_all_flag("--help-all", "help for every subcommand");
 
-    std::string what = "all";
+    std::string what = "all", list_format = "text";
     auto* list = app.add_subcommand(
         "list", "catalogue of methods, metrics and datasets with parameter docs");
-    list->add_option("what", what, "methods | metrics | datasets | all")
-        ->check(CLI::IsMember({"methods", "metrics", "datasets", "all"}));
+    list->add_option("what", what,
+                     "all | methods | filters | upsamplers | detectors | descriptors | aligners | "
+                     "metrics | datasets")
+        ->capture_default_str()
+        ->check(CLI::IsMember({"all", "methods", "filters", "upsamplers", "detectors",
+                               "descriptors", "aligners", "metrics", "datasets"}));
+    list->add_option("--format", list_format,
+                     "text, or md: the whole registry as Markdown (docs/catalogue.md)")
+        ->capture_default_str()
+        ->check(CLI::IsMember({"text", "md"}));
 
     std::string manifest;
     bool as_json = false;
@@ -103,7 +111,7 @@ int main(int argc, char** argv) {
         return app.exit(e) == 0 ? 0 : 1;  // --help: 0; a usage error (message printed): 1
     }
     try {
-        if (*list) return pcb::cli::list(what);
+        if (*list) return pcb::cli::list(what, list_format);
         if (*plan) return pcb::cli::plan(manifest, as_json);
         if (*run) return pcb::cli::run(run_args);
         if (*report) return pcb::cli::report(dir, formats);

@@ -3,10 +3,10 @@
 #include <set>
 
 #include "core/fs.hpp"
-#include "core/hash.hpp"
 #include "harness/expand.hpp"
+#include "harness/identity.hpp"
+#include "harness/labels.hpp"
 #include "harness/manifest_util.hpp"
-#include "harness/pipeline.hpp"
 #include "harness/specs.hpp"
 
 namespace pcb {
@@ -14,33 +14,6 @@ namespace pcb {
 using detail::check_keys;
 using detail::fail;
 using detail::pointer_token;
-
-std::string format_value(const ojson& v) {
-    if (v.is_string()) return v.get<std::string>();
-    return v.dump();
-}
-
-std::string fill_braces(const std::string& templ, const ojson& values, const std::string& where) {
-    std::string out;
-    for (size_t i = 0; i < templ.size(); ++i) {
-        if (templ[i] != '{') {
-            out += templ[i];
-            continue;
-        }
-        const size_t close = templ.find('}', i);
-        if (close == std::string::npos)
-            throw ManifestError(where + ": unclosed '{' in \"" + templ + "\"");
-        const std::string key = templ.substr(i + 1, close - i - 1);
-        if (!values.contains(key)) {
-            std::string known;
-            for (const auto& [k, v] : values.items()) known += (known.empty() ? "" : ", ") + k;
-            throw ManifestError(where + ": \"" + templ + "\" names {" + key + "}; known: " + known);
-        }
-        out += format_value(values[key]);
-        i = close;
-    }
-    return out;
-}
 
 namespace {
 
@@ -171,10 +144,10 @@ StageConfig make_stage(const Entry& e, const std::string& stage, const json& com
 }
 
 // The (A, B) item index pairs that a dataset entry's "pairs" object asks for.
-std::vector<std::pair<size_t, size_t>> view_pairs(const Entry& e, const DatasetInfo& info,
-                                                  const Params& params,
-                                                  const std::vector<std::string>& items,
-                                                  const std::string& file) {
+std::vector<std::pair<size_t, size_t>> read_view_pairs(const Entry& e, const DatasetInfo& info,
+                                                       const Params& params,
+                                                       const std::vector<std::string>& items,
+                                                       const std::string& file) {
     const ojson& spec = e.raw["pairs"];
     const std::string p = e.pointer + "/pairs";
     check_keys(spec, {"gap", "max_distance_m", "min_distance_m", "limit"}, file, p);
@@ -187,37 +160,30 @@ std::vector<std::pair<size_t, size_t>> view_pairs(const Entry& e, const DatasetI
                      " >= " + format_value(ojson(min)) + ", got " + v.dump());
         return v.get<double>();
     };
-    const auto gap = number("gap", true, 1), max_d = number("max_distance_m", false, 0),
-               min_d = number("min_distance_m", false, 0), limit = number("limit", true, 1);
-    if (min_d && !max_d) fail(file, p + "/min_distance_m", "goes with \"max_distance_m\"");
-    if (gap.has_value() == max_d.has_value())
+    PairRule rule;
+    const auto gap = number("gap", true, 1), limit = number("limit", true, 1);
+    if (gap) rule.gap = static_cast<size_t>(*gap);
+    if (limit) rule.limit = static_cast<size_t>(*limit);
+    rule.max_distance_m = number("max_distance_m", false, 0);
+    rule.min_distance_m = number("min_distance_m", false, 0);
+    if (rule.min_distance_m && !rule.max_distance_m)
+        fail(file, p + "/min_distance_m", "goes with \"max_distance_m\"");
+    if (rule.gap.has_value() == rule.max_distance_m.has_value())
         fail(file, p, "expected exactly one of \"gap\" (views i, i+gap) or \"max_distance_m\"");
-    if (!info.poses)
+    if (!info.is_sequence())
         fail(file, p,
              "generator '" + info.name +
                  "' is not a sequence of posed views, so its items cannot be paired");
-    std::vector<std::pair<size_t, size_t>> pairs;
-    if (gap) {
-        const auto g = static_cast<size_t>(*gap);
-        for (size_t i = 0; i + g < items.size(); ++i) pairs.emplace_back(i, i + g);
-    } else {
+    std::vector<Vec3d> positions;
+    if (rule.max_distance_m) {
         const auto poses = info.poses(params);
         if (poses.size() != items.size())
             throw Error("dataset generator '" + info.name + "': poses() gave " +
                         std::to_string(poses.size()) + " poses for " +
                         std::to_string(items.size()) + " items");
-        for (size_t i = 0; i < items.size(); ++i)
-            for (size_t j = i + 1; j < items.size(); ++j) {
-                const double d = (poses[i].translation() - poses[j].translation()).norm();
-                if (d < *max_d && d >= min_d.value_or(0.0)) pairs.emplace_back(i, j);
-            }
+        for (const auto& T : poses) positions.push_back(T.translation());
     }
-    if (limit && pairs.size() > static_cast<size_t>(*limit)) {
-        const auto n = static_cast<size_t>(*limit);
-        std::vector<std::pair<size_t, size_t>> kept;
-        for (size_t k = 0; k < n; ++k) kept.push_back(pairs[k * pairs.size() / n]);
-        pairs.swap(kept);
-    }
+    const auto pairs = view_pairs(rule, items.size(), positions);
     if (pairs.empty())
         fail(file, p, "gives no pairs of the " + std::to_string(items.size()) + " items");
     return pairs;
@@ -237,11 +203,7 @@ std::vector<DatasetConfig> make_datasets(const Entry& e, const json& combo,
                                       : default_label(e.name, e.expanded);
     const auto items = info->items(c.params);
     auto key_of = [&](const std::string& item) {
-        return json{{"generator", c.generator},
-                    {"version", info->version},
-                    {"params", c.params.values()},
-                    {"item", item}}
-            .dump();
+        return dataset_key(c.generator, info->version, c.params, item);
     };
     std::vector<DatasetConfig> out;
     if (!e.raw.contains("pairs")) {
@@ -253,16 +215,12 @@ std::vector<DatasetConfig> make_datasets(const Entry& e, const json& combo,
         }
         return out;
     }
-    for (const auto& [a, b] : view_pairs(e, *info, c.params, items, file)) {
+    for (const auto& [a, b] : read_view_pairs(e, *info, c.params, items, file)) {
         DatasetConfig d = c;
         d.view_a = items[a], d.view_b = items[b];
         d.item = d.view_a + "+" + d.view_b;
         d.key_a = key_of(d.view_a), d.key_b = key_of(d.view_b);
-        d.key = json{{"generator", c.generator},
-                     {"version", info->version},
-                     {"params", c.params.values()},
-                     {"pair", {d.view_a, d.view_b}}}
-                    .dump();
+        d.key = dataset_pair_key(c.generator, info->version, c.params, d.view_a, d.view_b);
         out.push_back(d);
     }
     return out;
@@ -274,20 +232,7 @@ void add_run(Plan& plan, const DatasetConfig& d, const std::vector<StageConfig>&
     r.index = plan.runs.size();
     r.dataset = d;
     r.stages = stages;
-    json canon = json::object();
-    canon["dataset"] = json::parse(d.key);
-    canon["seed"] = plan.seed;
-    canon["stages"] = json::array();
-    for (const auto& s : stages)
-        canon["stages"].push_back({{"stage", s.stage},
-                                   {"method", s.method},
-                                   {"version", s.info->version},
-                                   {"params", s.params.values()}});
-    canon["metrics"] = json::array();
-    for (const auto& m : plan.metrics)
-        canon["metrics"].push_back(
-            {{"metric", m.name}, {"version", m.info->version}, {"params", m.params.values()}});
-    r.run_id = sha256_hex(canon.dump()).substr(0, 16);
+    r.run_id = run_id(d.key, plan.seed, stages, plan.metrics);
     std::vector<std::string> where = {d.pointer};
     for (const auto& s : stages) where.push_back(s.pointer);
     if (auto [it, fresh] = seen.emplace(r.run_id, where); !fresh) {
@@ -300,9 +245,9 @@ void add_run(Plan& plan, const DatasetConfig& d, const std::vector<StageConfig>&
              "gives the same run as " + it->second[k] +
                  " (same method and resolved parameters; labels do not make runs differ)");
     }
-    r.data_seed = derive_seed(plan.seed, d.is_view_pair() ? d.key_a : d.key);
-    if (d.is_view_pair()) r.data_seed_b = derive_seed(plan.seed, d.key_b);
-    r.seed = derive_seed(plan.seed, r.run_id);
+    r.data_seed = data_seed(plan.seed, d.is_view_pair() ? d.key_a : d.key);
+    if (d.is_view_pair()) r.data_seed_b = data_seed(plan.seed, d.key_b);
+    r.seed = run_seed(plan.seed, r.run_id);
     r.axes["dataset"] = d.label;
     r.axes["dataset.generator"] = d.generator;
     r.axes["dataset.item"] = d.item;
@@ -318,13 +263,13 @@ void add_run(Plan& plan, const DatasetConfig& d, const std::vector<StageConfig>&
 }
 
 // Cloud stages first, then at most one detector, at most one descriptor (after the detector),
-// then aligners: the order in which the runner chains them (harness/pipeline.hpp).
+// then aligners (chain_rank): the order in which the pipeline chains them (harness/pipeline.hpp).
 void check_chain(const std::vector<StageConfig>& stages, const std::string& file) {
     int last = 0;
     bool detector = false, descriptor = false;
     for (const auto& s : stages) {
-        const int rank = chain_rank(s.info->kind);
-        const std::string kind = to_string(s.info->kind);
+        const int rank = chain_rank(s.info->kind());
+        const std::string kind = to_string(s.info->kind());
         if (rank < last)
             fail(file, s.pointer + "/method",
                  "a " + kind + " cannot follow a " +

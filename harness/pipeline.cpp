@@ -1,40 +1,20 @@
 #include "harness/pipeline.hpp"
 
-#include <chrono>
 #include <cmath>
 #include <functional>
 #include <optional>
 
 #include "core/error.hpp"
-#include "core/hash.hpp"
 #include "core/process.hpp"
+#include "core/stopwatch.hpp"
+#include "harness/identity.hpp"
 #include "harness/stage_cache.hpp"
 #include "metrics/cache.hpp"
 #include "metrics/keypoint_select.hpp"
 
 namespace pcb {
 
-int chain_rank(StageKind kind) {
-    switch (kind) {
-        case StageKind::filter:
-        case StageKind::upsampler:
-            return 0;
-        case StageKind::detector:
-            return 1;
-        case StageKind::descriptor:
-            return 2;
-        case StageKind::aligner:
-            return 3;
-    }
-    return 0;
-}
-
 namespace {
-
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t0) {
-    return std::chrono::duration<double>(Clock::now() - t0).count();
-}
 
 // One view's state along the chain.
 struct ViewState {
@@ -98,7 +78,7 @@ public:
         chain_key_ += stage_chain_entry(s);
         cached_s_ = -1.0;
         try {
-            switch (s.info->kind) {
+            switch (s.info->kind()) {
                 case StageKind::filter:
                 case StageKind::upsampler:
                     cloud_stage(s);
@@ -132,13 +112,11 @@ public:
 
 private:
     // A stage's seed depends on its view's data and on the stages up to it, not on the stages
-    // after it: runs that differ only later (another detector, another aligner) see the same
-    // filter output, e.g. one GNG network per view for every detector of a table.
-    uint64_t seed_for(bool view_b, const std::string& tag = "") const {
-        return derive_seed(view_b ? seed_b_ : run_.data_seed, chain_key_ + tag);
-    }
-    Context context(const StageConfig&, bool view_b) const {
-        return Context{seed_for(view_b), threads_};
+    // after it (identity.hpp): runs that differ only later (another detector, another aligner)
+    // see the same filter output, e.g. one GNG network per view for every detector of a table.
+    uint64_t view_seed(bool view_b) const { return view_b ? seed_b_ : run_.data_seed; }
+    Context context(bool view_b) const {
+        return Context{stage_seed(view_seed(view_b), chain_key_), threads_};
     }
     std::vector<ViewState*> views() { return pair() ? std::vector{&a_, &b_} : std::vector{&a_}; }
     static std::string suffix(bool view_b) { return view_b ? "_b" : ""; }
@@ -158,9 +136,8 @@ private:
     // are written to the record as the stage would have, and its time added to the stage's.
     StageCache::Ptr on_view(const StageConfig& s, bool vb,
                             const std::function<StageOutput()>& make) {
-        StageCache::Ptr out =
-            cache_ ? cache_->get(stage_cache_key(vb ? seed_b_ : run_.data_seed, chain_key_), make)
-                   : std::make_shared<const StageOutput>(make());
+        StageCache::Ptr out = cache_ ? cache_->get(stage_cache_key(view_seed(vb), chain_key_), make)
+                                     : std::make_shared<const StageOutput>(make());
         copy_counts(out->counts, s, vb);
         cached_s_ = std::max(0.0, cached_s_) + out->seconds;
         return out;
@@ -175,7 +152,7 @@ private:
             const bool vb = v == &b_;
             const StageCache::Ptr out = on_view(s, vb, [&] {
                 StageOutput o;
-                Context ctx = context(s, vb);
+                Context ctx = context(vb);
                 const auto t0 = Clock::now();
                 o.cloud = stage->apply(v->cloud, ctx);
                 o.seconds = seconds_since(t0);
@@ -195,13 +172,13 @@ private:
             const bool vb = v == &b_;
             const StageCache::Ptr out = on_view(s, vb, [&] {
                 StageOutput o;
-                Context ctx = context(s, vb);
+                Context ctx = context(vb);
                 const auto t0 = Clock::now();
                 Keypoints kp = detector->detect(v->cloud, ctx);
                 o.seconds = seconds_since(t0);
                 keep_counts(ctx, o);
-                o.keypoints =
-                    fixed_count(s, std::move(kp), v->cloud, seed_for(vb, "/fixed"), o.counts);
+                o.keypoints = fixed_count(s, std::move(kp), v->cloud,
+                                          fixed_count_seed(view_seed(vb), chain_key_), o.counts);
                 return o;
             });
             v->keypoints = *out->keypoints;
@@ -214,7 +191,7 @@ private:
         for (ViewState* v : views()) {
             const bool vb = v == &b_;
             if (!v->keypoints) throw Error("a descriptor stage needs a detector stage before it");
-            Context ctx = context(s, vb);
+            Context ctx = context(vb);
             Features f = descriptor->describe(v->cloud, *v->keypoints, ctx);
             copy_counts(ctx, s, vb);
             if (f.dim <= 0 || f.data.size() != v->keypoints->size() * static_cast<size_t>(f.dim))
@@ -236,7 +213,7 @@ private:
                 "or \"pairs\" in the manifest's dataset entry)");
         auto aligner = s.info->make_aligner(s.params);
         // The aligner sees both views: its seed mixes in B's data seed.
-        Context ctx{seed_for(false, "/pair/" + std::to_string(seed_b_)), threads_};
+        Context ctx{aligner_seed(run_.data_seed, seed_b_, chain_key_), threads_};
         const Pose initial = alignment_ ? alignment_->T_target_source : Pose::Identity();
         alignment_ = aligner->align(b_.view(), a_.view(), initial, ctx);
         auto& counts = record_["counts"];

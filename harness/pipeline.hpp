@@ -17,7 +17,4 @@ class StageCache;
 void run_pipeline(const Plan& plan, const Run& run, const DatasetItem& item, int threads,
                   ojson& record, StageCache* cache = nullptr);
 
-/// The rank of a stage kind in a chain: cloud stages 0, detector 1, descriptor 2, aligner 3.
-int chain_rank(StageKind kind);
-
 }  // namespace pcb

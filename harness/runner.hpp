@@ -1,6 +1,7 @@
-// Runner: a thread pool over the runs of a plan. Each run is isolated (an exception becomes a
-// `failed` record and the sweep goes on), each record is written atomically, and runs stored as
-// ok are skipped on resume. Seeds come from the plan, never from the order of execution.
+// Runner: a thread pool over the runs of a plan (or of one shard of it: identity.hpp shard_of).
+// Each run is isolated (an exception becomes a `failed` record and the sweep goes on:
+// harness/execute.hpp), each record is written atomically, and runs stored as ok are skipped on
+// resume. Seeds come from the plan, never from the order of execution.
 #pragma once
 
 #include <string>
@@ -25,12 +26,6 @@ struct RunSummary {
     size_t skipped = 0;   // already stored as ok
     size_t ok = 0, failed = 0;
 };
-
-/// Shard of a run id: its first 8 hex digits modulo N (stable across machines).
-int shard_of(const std::string& run_id, int shard_count);
-
-/// Runs one run and returns its record (never throws for a failing method or metric).
-ojson execute_run(const Plan& plan, const Run& run, int threads);
 
 RunSummary run_plan(const Plan& plan, const RunOptions& options);
 

@@ -1,7 +1,5 @@
 #include "harness/stage_cache.hpp"
 
-#include "core/hash.hpp"
-
 namespace pcb {
 
 namespace {
@@ -84,36 +82,6 @@ size_t StageCache::computed() const {
 size_t StageCache::kept_bytes() const {
     std::lock_guard<std::mutex> lock(mutex_);
     return bytes_;
-}
-
-std::string stage_chain_entry(const StageConfig& s) {
-    return json{{"stage", s.stage},
-                {"method", s.method},
-                {"version", s.info->version},
-                {"params", s.params.values()}}
-        .dump();
-}
-
-std::string stage_cache_key(uint64_t view_seed, const std::string& chain_key) {
-    return std::to_string(view_seed) + "|" + chain_key;
-}
-
-uint64_t view_b_seed(const Run& run) {
-    return run.dataset.is_view_pair() ? run.data_seed_b : derive_seed(run.data_seed, "/b");
-}
-
-std::vector<std::string> stage_cache_keys(const Run& run) {
-    std::vector<std::string> keys;
-    std::string chain;
-    for (const auto& s : run.stages) {
-        chain += stage_chain_entry(s);
-        const StageKind k = s.info->kind;
-        if (k != StageKind::filter && k != StageKind::upsampler && k != StageKind::detector)
-            break;  // descriptors and aligners are not cached, nor anything after them
-        keys.push_back(stage_cache_key(run.data_seed, chain));
-        keys.push_back(stage_cache_key(view_b_seed(run), chain));
-    }
-    return keys;
 }
 
 }  // namespace pcb

@@ -3,9 +3,9 @@
 // up to and including that one (e.g. one GNG network per view for every detector, descriptor and
 // keypoint radius of a table). Exact, not approximate: a stage's output depends only on its input
 // (the view and the stages before it), its resolved parameters and its seed, which is derived
-// from the same two things (harness/pipeline.cpp), so a cached output is the output the run
-// would have computed; the record is the same with or without the cache (counts replayed; the
-// stage time is the time of the call that computed it).
+// from the same two things (harness/identity.hpp, which also makes the keys), so a cached output is
+// the output the run would have computed; the record is the same with or without the cache (counts
+// replayed; the stage time is the time of the call that computed it).
 //
 // Lifetime: the runner announces every key its runs will ask for (expect) and releases a run's
 // keys when the run ends, so an output lives from its first computation until the last run that
@@ -24,7 +24,6 @@
 #include <vector>
 
 #include "core/types.hpp"
-#include "harness/manifest.hpp"
 
 namespace pcb {
 
@@ -64,14 +63,5 @@ private:
     std::map<std::string, Slot> slots_;
     size_t budget_, bytes_ = 0, computed_ = 0;
 };
-
-/// The canonical JSON of one stage as it enters the cache keys and the stage seeds.
-std::string stage_chain_entry(const StageConfig& s);
-/// The key of a stage's output on one view: the view's data seed and the stages up to it.
-std::string stage_cache_key(uint64_t view_seed, const std::string& chain_key);
-/// View B's data seed: a view pair's own, an intrinsic pair's (one item) derived from A's.
-uint64_t view_b_seed(const Run& run);
-/// Every key `run` may ask for (cloud stages and detectors, views A and B).
-std::vector<std::string> stage_cache_keys(const Run& run);
 
 }  // namespace pcb

@@ -11,6 +11,7 @@
 #include "core/fs.hpp"
 #include "core/registry.hpp"
 #include "harness/collect.hpp"
+#include "harness/labels.hpp"
 #include "harness/specs.hpp"
 
 namespace pcb {

@@ -26,23 +26,17 @@ std::map<std::string, double> ransac_iterations(const MetricInput& in, const Par
              static_cast<double>(alignment_of(in, "ransac_iterations").ransac_iterations)}};
 }
 
-const bool registered_inlier_ratio = Registry::get().add(MetricInfo{
-    "inlier_ratio",
-    1,
-    "inliers / putative correspondences of the last aligner (0 without correspondences)",
-    {},
-    {{"inlier_ratio", Direction::higher, "", "inliers / putative correspondences"},
-     {"inliers", Direction::none, "correspondences", "within the inlier threshold at the end"},
-     {"correspondences", Direction::none, "correspondences", "putative matches"}},
-    inlier_ratio});
+PCB_REGISTER_METRIC(
+    "inlier_ratio", inlier_ratio, 1,
+    "inliers / putative correspondences of the last aligner (0 without correspondences)", params(),
+    output("inlier_ratio", Direction::higher, "", "inliers / putative correspondences"),
+    output("inliers", Direction::none, "correspondences", "within the inlier threshold at the end"),
+    output("correspondences", Direction::none, "correspondences", "putative matches"));
 
-const bool registered_ransac_iterations = Registry::get().add(
-    MetricInfo{"ransac_iterations",
-               1,
-               "hypotheses the last aligner actually tried (0 for aligners without RANSAC)",
-               {},
-               {{"ransac_iterations", Direction::none, "trials", "RANSAC trials run"}},
-               ransac_iterations});
+PCB_REGISTER_METRIC("ransac_iterations", ransac_iterations, 1,
+                    "hypotheses the last aligner actually tried (0 for aligners without RANSAC)",
+                    params(),
+                    output("ransac_iterations", Direction::none, "trials", "RANSAC trials run"));
 
 }  // namespace
 }  // namespace pcb

@@ -24,29 +24,19 @@ std::map<std::string, double> time_s(const MetricInput& in, const Params&) {
     return out;
 }
 
-const bool registered_points_out = Registry::get().add(
-    MetricInfo{"points_out",
-               1,
-               "number of points the last stage returned",
-               {},
-               {{"points_out", Direction::none, "points", "size of the method output"}},
-               points_out});
+PCB_REGISTER_METRIC("points_out", points_out, 1, "number of points the last stage returned",
+                    params(),
+                    output("points_out", Direction::none, "points", "size of the method output"));
 
-const bool registered_points_in =
-    Registry::get().add(MetricInfo{"points_in",
-                                   1,
-                                   "number of points of the dataset item's input cloud",
-                                   {},
-                                   {{"points_in", Direction::none, "points", "size of the input"}},
-                                   points_in});
+PCB_REGISTER_METRIC("points_in", points_in, 1, "number of points of the dataset item's input cloud",
+                    params(), output("points_in", Direction::none, "points", "size of the input"));
 
-const bool registered_time = Registry::get().add(MetricInfo{
-    "time_s",
-    1,
-    "wall time of the stages' own calls (not loading or conversion for the harness)",
-    {},
-    {{"time_s", Direction::lower, "s", "sum over stages; time_s.<stage> per stage", true, true}},
-    time_s});
+PCB_REGISTER_METRIC(
+    "time_s", time_s, 1,
+    "wall time of the stages' own calls (not loading or conversion for the harness)", params(),
+    output("time_s", Direction::lower, "s", "sum over stages; time_s.<stage> per stage")
+        .timing_value()
+        .for_each_stage());
 
 }  // namespace
 }  // namespace pcb

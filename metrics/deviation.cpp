@@ -83,37 +83,29 @@ double pool_rms(const std::vector<std::map<std::string, double>>& runs) {
     return n > 0 ? std::sqrt(sumsq / n) : std::nan("");
 }
 
-const bool registered = [] {
-    auto& reg = Registry::get();
-    reg.add(MetricInfo{
-        "deviation",
-        1,
-        "per output point the exact distance to the ground-truth mesh surface (point-to-triangle, "
-        "BVH); mean, population std, max. Without a mesh: d(p,G), reported as deviation_pts_*",
-        {},
-        {{"deviation_mean", Direction::lower, "cloud units", "mean point-to-surface distance",
-          false, false, pool_mean},
-         {"deviation_std", Direction::lower, "cloud units", "population std of it", false, false,
-          pool_std},
-         {"deviation_max", Direction::lower, "cloud units", "largest point-to-surface distance"},
-         {"deviation_pts_mean", Direction::lower, "cloud units", "mean d(p,G) (no mesh)", false,
-          false, pool_mean},
-         {"deviation_pts_std", Direction::lower, "cloud units", "population std of d(p,G)", false,
-          false, pool_std},
-         {"deviation_pts_max", Direction::lower, "cloud units", "max d(p,G)"}},
-        deviation});
-    reg.add(MetricInfo{
-        "normal_err",
-        1,
-        "unsigned angle between each output normal and the true surface normal at its closest "
-        "surface point (mesh), or at its nearest ground-truth point (points with normals)",
-        {},
-        {{"normal_err_mean_deg", Direction::lower, "deg", "mean angle", false, false, pool_mean},
-         {"normal_err_median_deg", Direction::lower, "deg", "median angle"},
-         {"normal_err_rms_deg", Direction::lower, "deg", "RMS angle", false, false, pool_rms}},
-        normal_error});
-    return true;
-}();
+PCB_REGISTER_METRIC(
+    "deviation", deviation, 1,
+    "per output point the exact distance to the ground-truth mesh surface (point-to-triangle, "
+    "BVH); mean, population std, max. Without a mesh: d(p,G), reported as deviation_pts_*",
+    params(),
+    output("deviation_mean", Direction::lower, "cloud units", "mean point-to-surface distance")
+        .pooled(pool_mean),
+    output("deviation_std", Direction::lower, "cloud units", "population std of it")
+        .pooled(pool_std),
+    output("deviation_max", Direction::lower, "cloud units", "largest point-to-surface distance"),
+    output("deviation_pts_mean", Direction::lower, "cloud units", "mean d(p,G) (no mesh)")
+        .pooled(pool_mean),
+    output("deviation_pts_std", Direction::lower, "cloud units", "population std of d(p,G)")
+        .pooled(pool_std),
+    output("deviation_pts_max", Direction::lower, "cloud units", "max d(p,G)"));
+PCB_REGISTER_METRIC(
+    "normal_err", normal_error, 1,
+    "unsigned angle between each output normal and the true surface normal at its closest "
+    "surface point (mesh), or at its nearest ground-truth point (points with normals)",
+    params(),
+    output("normal_err_mean_deg", Direction::lower, "deg", "mean angle").pooled(pool_mean),
+    output("normal_err_median_deg", Direction::lower, "deg", "median angle"),
+    output("normal_err_rms_deg", Direction::lower, "deg", "RMS angle").pooled(pool_rms));
 
 }  // namespace
 }  // namespace pcb

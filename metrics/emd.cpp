@@ -59,17 +59,16 @@ std::map<std::string, double> emd(const MetricInput& in, const Params& params) {
     return {{"emd" + suffix, r.emd}, {"emd_gap" + suffix, r.gap}};
 }
 
-const bool registered = Registry::get().add(MetricInfo{
-    "emd",
-    1,
+PCB_REGISTER_METRIC(
+    "emd", emd, 1,
     "min over bijections of the mean Euclidean distance (auction with epsilon scaling); emd_gap = "
     "certified bound on emd - optimum. Sets of different size need resample (fps|random, seeded)",
-    {param("resample", "none", one_of({"none", "fps", "random"}),
-           "equalise sizes by subsampling the larger set (value names get @fps / @random)"),
-     param("gap_rel", 1e-6, positive(), "stop when the gap bound is below gap_rel * emd")},
-    {{"emd", Direction::lower, "cloud units", "earth mover's distance (mean matched distance)"},
-     {"emd_gap", Direction::none, "cloud units", "certified bound on emd minus the optimum"}},
-    emd});
+    params(param("resample", "none", one_of({"none", "fps", "random"}),
+                 "equalise sizes by subsampling the larger set (value names get @fps / @random)"),
+           param("gap_rel", 1e-6, positive(), "stop when the gap bound is below gap_rel * emd")),
+    output("emd", Direction::lower, "cloud units",
+           "earth mover's distance (mean matched distance)"),
+    output("emd_gap", Direction::none, "cloud units", "certified bound on emd minus the optimum"));
 
 }  // namespace
 }  // namespace pcb

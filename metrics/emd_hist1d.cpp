@@ -81,14 +81,13 @@ std::map<std::string, double> emd_hist1d(const MetricInput& in, const Params&) {
     return {{"emd_hist1d_argcn", total}};
 }
 
-const bool registered = Registry::get().add(MetricInfo{
-    "emd_hist1d_argcn",
-    1,
+PCB_REGISTER_METRIC(
+    "emd_hist1d_argcn", emd_hist1d, 1,
     "AR-GCN's 'EMD': pyemd emd_samples on the flattened xyz coordinates (a 1-D histogram "
     "distance, not an EMD between point sets); for reproducing AR-GCN's numbers only",
-    {},
-    {{"emd_hist1d_argcn", Direction::lower, "cloud units", "1-D histogram EMD of coordinates"}},
-    emd_hist1d});
+    params(),
+    output("emd_hist1d_argcn", Direction::lower, "cloud units",
+           "1-D histogram EMD of coordinates"));
 
 }  // namespace
 }  // namespace pcb

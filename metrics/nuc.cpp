@@ -78,15 +78,13 @@ std::map<std::string, double> nuc(const MetricInput& in, const Params& params) {
     return {{name, population_std(density)}};
 }
 
-const bool registered = Registry::get().add(MetricInfo{
-    "nuc",
-    1,
+PCB_REGISTER_METRIC(
+    "nuc", nuc, 1,
     "normalized uniformity coefficient (PU-Net) with Euclidean disks of area share p on the mesh, "
     "D seeded uniform centres, points projected onto the mesh first; reported as nuc@p",
-    {param("p", 0.002, in_open_closed(0.0, 1.0), "disk area as a share of the mesh area"),
-     param("disks", 9000, at_least(1), "number of disks D", "disks")},
-    {{"nuc", Direction::lower, "", "population std of the disk densities", false, false, pool_std}},
-    nuc});
+    params(param("p", 0.002, in_open_closed(0.0, 1.0), "disk area as a share of the mesh area"),
+           param("disks", 9000, at_least(1), "number of disks D", "disks")),
+    output("nuc", Direction::lower, "", "population std of the disk densities").pooled(pool_std));
 
 }  // namespace
 }  // namespace pcb

@@ -393,9 +393,8 @@ std::map<std::string, double> nuc_geodesic(const MetricInput& in, const Params& 
     return {{name, population_std(density)}};
 }
 
-const bool registered = Registry::get().add(MetricInfo{
-    "nuc_geodesic",
-    1,
+PCB_REGISTER_METRIC(
+    "nuc_geodesic", nuc_geodesic, 1,
     "normalized uniformity coefficient (PU-Net) with exact geodesic disks (CGAL "
     "Surface_mesh_shortest_path) of area share p on the mesh, the same D seeded centres as nuc, "
     "points projected onto the mesh first; reported as nuc_geodesic@p. Cost: per disk one "
@@ -403,11 +402,10 @@ const bool registered = Registry::get().add(MetricInfo{
     "triangles of the T, super-linear in that count) plus one query per point within Euclidean "
     "distance r (about N p): 0.14 / 0.29 / 0.47 ms a disk at p = 0.002 / 0.004 / 0.006 on fandisk "
     "(13k faces, 8192 points), 45-110x nuc (bench_nuc); parallel over the run's threads",
-    {param("p", 0.002, in_open_closed(0.0, 1.0), "disk area as a share of the mesh area"),
-     param("disks", 9000, at_least(1), "number of disks D", "disks")},
-    {{"nuc_geodesic", Direction::lower, "", "population std of the geodesic disk densities", false,
-      false, pool_std}},
-    nuc_geodesic});
+    params(param("p", 0.002, in_open_closed(0.0, 1.0), "disk area as a share of the mesh area"),
+           param("disks", 9000, at_least(1), "number of disks D", "disks")),
+    output("nuc_geodesic", Direction::lower, "", "population std of the geodesic disk densities")
+        .pooled(pool_std));
 
 }  // namespace
 }  // namespace pcb

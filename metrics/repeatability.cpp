@@ -86,39 +86,31 @@ ParamSpec eps_param() {
                  "cloud units");
 }
 
-const bool registered = [] {
-    auto& reg = Registry::get();
-    reg.add(MetricInfo{
-        "repeatability",
-        1,
-        "share of keypoints a of K_A with min_b ||a - T_AB b|| < eps over keypoints b of K_B "
-        "(T_AB maps B into A; USIP, default). Mean over pairs is the paper's repeatability; "
-        "pooled = all repeatable / all keypoints. Needs kp_a (non-empty), kp_b, T_ab",
-        {eps_param()},
-        {{"repeatability", Direction::higher, "", "share of repeatable keypoints of A", false,
-          false, pool_ratio("repeatable", "keypoints")}},
-        repeatability});
-    reg.add(MetricInfo{
-        "repeatability_visible",
-        1,
-        "repeatability over the keypoints of A visible in B only (Tombari): a counts when some "
-        "point of cloud_b mapped by T_AB is closer than visible_radius to it. "
-        "repeatability_visible is absent when no keypoint is visible (0/0). Needs kp_a, kp_b, "
-        "T_ab, cloud_b",
-        {eps_param(),
-         param("visible_radius", 0.5, positive(),
-               "a keypoint of A is visible when a mapped point of cloud B is closer than this",
-               "cloud units")},
-        {{"repeatability_visible", Direction::higher, "",
-          "repeatable visible keypoints / visible keypoints", false, false,
-          pool_ratio("repeatable", "visible")},
-         {"repeatability_abs", Direction::higher, "keypoints",
-          "number of repeatable visible keypoints of A"},
-         {"visible_keypoints", Direction::none, "keypoints",
-          "number of keypoints of A visible in B"}},
-        repeatability_visible});
-    return true;
-}();
+PCB_REGISTER_METRIC(
+    "repeatability", repeatability, 1,
+    "share of keypoints a of K_A with min_b ||a - T_AB b|| < eps over keypoints b of K_B "
+    "(T_AB maps B into A; USIP, default). Mean over pairs is the paper's repeatability; "
+    "pooled = all repeatable / all keypoints. Needs kp_a (non-empty), kp_b, T_ab",
+    params(eps_param()),
+    output("repeatability", Direction::higher, "", "share of repeatable keypoints of A")
+        .pooled(pool_ratio("repeatable", "keypoints")));
+PCB_REGISTER_METRIC(
+    "repeatability_visible", repeatability_visible, 1,
+    "repeatability over the keypoints of A visible in B only (Tombari): a counts when some "
+    "point of cloud_b mapped by T_AB is closer than visible_radius to it. "
+    "repeatability_visible is absent when no keypoint is visible (0/0). Needs kp_a, kp_b, "
+    "T_ab, cloud_b",
+    params(eps_param(),
+           param("visible_radius", 0.5, positive(),
+                 "a keypoint of A is visible when a mapped point of cloud B is closer than this",
+                 "cloud units")),
+    output("repeatability_visible", Direction::higher, "",
+           "repeatable visible keypoints / visible keypoints")
+        .pooled(pool_ratio("repeatable", "visible")),
+    output("repeatability_abs", Direction::higher, "keypoints",
+           "number of repeatable visible keypoints of A"),
+    output("visible_keypoints", Direction::none, "keypoints",
+           "number of keypoints of A visible in B"));
 
 }  // namespace
 }  // namespace pcb

@@ -79,45 +79,32 @@ std::map<std::string, double> fscore(const MetricInput& in, const Params& params
     return {{"fscore" + at, f}, {"precision" + at, precision}, {"recall" + at, recall}};
 }
 
-const bool registered = [] {
-    auto& reg = Registry::get();
-    reg.add(MetricInfo{
-        "chamfer_l1_avg",
-        1,
-        "1/2 [mean_p d(p,G) + mean_g d(g,P)], raw coordinates (default Chamfer distance)",
-        {},
-        {{"chamfer_l1_avg", Direction::lower, "cloud units", "symmetric mean NN distance", false,
-          false, pool_two_way_mean}},
-        chamfer_l1_avg});
-    reg.add(MetricInfo{
-        "chamfer_l2sq_sum",
-        1,
-        "mean_p d(p,G)^2 + mean_g d(g,P)^2, each cloud first normalised on its own to the unit "
-        "sphere (PU-GAN, PU-GCN, MPU evaluate.py)",
-        {},
-        {{"chamfer_l2sq_sum", Direction::lower, "normalised units^2", "squared Chamfer, summed"}},
-        chamfer_l2sq_sum});
-    reg.add(
-        MetricInfo{"hausdorff",
-                   1,
-                   "max(max_p d(p,G), max_g d(g,P)) (not PU-GAN's sum of the two maxima)",
-                   {},
-                   {{"hausdorff", Direction::lower, "cloud units", "symmetric Hausdorff distance"}},
-                   hausdorff});
-    reg.add(MetricInfo{
-        "fscore",
-        1,
-        "F = 2PR/(P+R) with precision P = share of p with d(p,G) <= tau and recall R = share of g "
-        "with d(g,P) <= tau; 0 when P+R = 0. Reported as fscore@tau, precision@tau, recall@tau",
-        {param("tau", 0.01, positive(), "distance threshold", "cloud units")},
-        {{"fscore", Direction::higher, "", "F-score at tau", false, false, pool_fscore},
-         {"precision", Direction::higher, "", "share of output points within tau of G", false,
-          false, pool_ratio("hits_p", "n_p")},
-         {"recall", Direction::higher, "", "share of ground-truth points within tau of P", false,
-          false, pool_ratio("hits_g", "n_g")}},
-        fscore});
-    return true;
-}();
+PCB_REGISTER_METRIC(
+    "chamfer_l1_avg", chamfer_l1_avg, 1,
+    "1/2 [mean_p d(p,G) + mean_g d(g,P)], raw coordinates (default Chamfer distance)", params(),
+    output("chamfer_l1_avg", Direction::lower, "cloud units", "symmetric mean NN distance")
+        .pooled(pool_two_way_mean));
+PCB_REGISTER_METRIC(
+    "chamfer_l2sq_sum", chamfer_l2sq_sum, 1,
+    "mean_p d(p,G)^2 + mean_g d(g,P)^2, each cloud first normalised on its own to the unit "
+    "sphere (PU-GAN, PU-GCN, MPU evaluate.py)",
+    params(),
+    output("chamfer_l2sq_sum", Direction::lower, "normalised units^2", "squared Chamfer, summed"));
+PCB_REGISTER_METRIC("hausdorff", hausdorff, 1,
+                    "max(max_p d(p,G), max_g d(g,P)) (not PU-GAN's sum of the two maxima)",
+                    params(),
+                    output("hausdorff", Direction::lower, "cloud units",
+                           "symmetric Hausdorff distance"));
+PCB_REGISTER_METRIC(
+    "fscore", fscore, 1,
+    "F = 2PR/(P+R) with precision P = share of p with d(p,G) <= tau and recall R = share of g "
+    "with d(g,P) <= tau; 0 when P+R = 0. Reported as fscore@tau, precision@tau, recall@tau",
+    params(param("tau", 0.01, positive(), "distance threshold", "cloud units")),
+    output("fscore", Direction::higher, "", "F-score at tau").pooled(pool_fscore),
+    output("precision", Direction::higher, "", "share of output points within tau of G")
+        .pooled(pool_ratio("hits_p", "n_p")),
+    output("recall", Direction::higher, "", "share of ground-truth points within tau of P")
+        .pooled(pool_ratio("hits_g", "n_g")));
 
 }  // namespace
 }  // namespace pcb

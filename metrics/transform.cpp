@@ -81,45 +81,38 @@ std::map<std::string, double> transform_error(const MetricInput& in, const Param
     return out;
 }
 
-const bool registered = [] {
-    auto& reg = Registry::get();
-    reg.add(MetricInfo{
-        "rms_deviation_m",
-        1,
-        "Jenkinson's RMS deviation (FSL rmsdiff): M = T_est T_gt^-1 - I, A = M[0:3,0:3], "
-        "t = M[0:3,3], E^2 = (R^2/5) trace(A^T A) + ||t + A c||^2, c = centroid of the source "
-        "cloud mapped by T_gt, R = radius of the sphere around c bounding it (or radius_m). The "
-        "RMS of ||T_est x - T_gt x|| over a ball of radius R. Needs T_est, T_gt, source cloud",
-        {param("radius_m", 0.0, at_least(0.0),
-               "radius R of the ball; 0 = the bounding radius of the mapped source cloud", "m")},
-        {{"rms_deviation_m", Direction::lower, "m", "RMS displacement over the ball"}},
-        rms_deviation});
-    reg.add(MetricInfo{
-        "transform_error",
-        1,
-        "registration errors of T_est against T_gt (T_target_source): rte_m = ||t_est - t_gt||; "
-        "rre_deg = arccos(clamp((trace(R_gt^T R_est) - 1)/2, -1, 1)) (geodesic); "
-        "rre_euler_sum_deg = sum |Euler angles of R_gt^T R_est|, ZYX sequence (R = Rz Ry Rx, "
-        "MATLAB rotm2eul default, as 3DFeat-Net/USIP compareTransform; = transforms3d 'sxyz'); "
-        "success = rte_m < trans_threshold_m and rre_deg < rot_threshold_deg (strict; KITTI/"
-        "Oxford 2 m, 5 deg); fail_pct = 100 (1 - success), whose mean over pairs is Fail %. "
-        "The *_ok values are reported for successful pairs only: their mean/std over pairs are "
-        "the mean/std over successful pairs",
-        {param("trans_threshold_m", 2.0, positive(), "success needs rte_m below this", "m"),
-         param("rot_threshold_deg", 5.0, positive(), "success needs rre_deg below this", "deg")},
-        {{"rte_m", Direction::lower, "m", "relative translation error"},
-         {"rre_deg", Direction::lower, "deg", "geodesic relative rotation error"},
-         {"rre_euler_sum_deg", Direction::lower, "deg",
-          "sum of |ZYX Euler angles| of R_gt^T R_est (3DFeat-Net/USIP RRE)"},
-         {"success", Direction::higher, "", "1 if rte_m and rre_deg are below the thresholds"},
-         {"fail_pct", Direction::lower, "%", "100 (1 - success); mean over pairs = Fail %"},
-         {"rte_m_ok", Direction::lower, "m", "rte_m of a successful pair (absent otherwise)"},
-         {"rre_deg_ok", Direction::lower, "deg", "rre_deg of a successful pair (absent otherwise)"},
-         {"rre_euler_sum_deg_ok", Direction::lower, "deg",
-          "rre_euler_sum_deg of a successful pair (absent otherwise)"}},
-        transform_error});
-    return true;
-}();
+PCB_REGISTER_METRIC(
+    "rms_deviation_m", rms_deviation, 1,
+    "Jenkinson's RMS deviation (FSL rmsdiff): M = T_est T_gt^-1 - I, A = M[0:3,0:3], "
+    "t = M[0:3,3], E^2 = (R^2/5) trace(A^T A) + ||t + A c||^2, c = centroid of the source "
+    "cloud mapped by T_gt, R = radius of the sphere around c bounding it (or radius_m). The "
+    "RMS of ||T_est x - T_gt x|| over a ball of radius R. Needs T_est, T_gt, source cloud",
+    params(param("radius_m", 0.0, at_least(0.0),
+                 "radius R of the ball; 0 = the bounding radius of the mapped source cloud", "m")),
+    output("rms_deviation_m", Direction::lower, "m", "RMS displacement over the ball"));
+PCB_REGISTER_METRIC(
+    "transform_error", transform_error, 1,
+    "registration errors of T_est against T_gt (T_target_source): rte_m = ||t_est - t_gt||; "
+    "rre_deg = arccos(clamp((trace(R_gt^T R_est) - 1)/2, -1, 1)) (geodesic); "
+    "rre_euler_sum_deg = sum |Euler angles of R_gt^T R_est|, ZYX sequence (R = Rz Ry Rx, "
+    "MATLAB rotm2eul default, as 3DFeat-Net/USIP compareTransform; = transforms3d 'sxyz'); "
+    "success = rte_m < trans_threshold_m and rre_deg < rot_threshold_deg (strict; KITTI/"
+    "Oxford 2 m, 5 deg); fail_pct = 100 (1 - success), whose mean over pairs is Fail %. "
+    "The *_ok values are reported for successful pairs only: their mean/std over pairs are "
+    "the mean/std over successful pairs",
+    params(param("trans_threshold_m", 2.0, positive(), "success needs rte_m below this", "m"),
+           param("rot_threshold_deg", 5.0, positive(), "success needs rre_deg below this", "deg")),
+    output("rte_m", Direction::lower, "m", "relative translation error"),
+    output("rre_deg", Direction::lower, "deg", "geodesic relative rotation error"),
+    output("rre_euler_sum_deg", Direction::lower, "deg",
+           "sum of |ZYX Euler angles| of R_gt^T R_est (3DFeat-Net/USIP RRE)"),
+    output("success", Direction::higher, "", "1 if rte_m and rre_deg are below the thresholds"),
+    output("fail_pct", Direction::lower, "%", "100 (1 - success); mean over pairs = Fail %"),
+    output("rte_m_ok", Direction::lower, "m", "rte_m of a successful pair (absent otherwise)"),
+    output("rre_deg_ok", Direction::lower, "deg",
+           "rre_deg of a successful pair (absent otherwise)"),
+    output("rre_euler_sum_deg_ok", Direction::lower, "deg",
+           "rre_euler_sum_deg of a successful pair (absent otherwise)"));
 
 }  // namespace
 }  // namespace pcb

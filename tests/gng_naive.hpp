@@ -1,4 +1,4 @@
-// Naive twin of the fast GNG (methods/filters/gng.hpp), written from Fritzke's (1995) steps as
+// Naive twin of the fast GNG (kernels/gng/gng.hpp), written from Fritzke's (1995) steps as
 // that header defines them: a linear scan for the two nearest neurons, a linear argmax for the
 // insertion, per-neuron maps (neighbour -> age) for the edges. Decay is eager (E *= 1 - beta for
 // every neuron, every signal) or the fast network's lazy scheme (one global scale), so tests can
@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "core/random.hpp"
-#include "methods/filters/gng.hpp"
+#include "kernels/gng/gng.hpp"
 
 namespace pcb::test {
 

@@ -179,15 +179,35 @@ TEST_F(CliList, DatasetsWithEveryParameterDoc) {
 TEST_F(CliList, AllByDefaultAndUnknownCategoryRejected) {
     const CommandResult r = cli({"list"});
     ASSERT_EQ(r.status, 0) << r.output;
-    for (const char* head : {"METHODS", "METRICS", "DATASETS"}) EXPECT_TRUE(contains(r.out, head));
+    for (const char* head :
+         {"FILTERS", "UPSAMPLERS", "DETECTORS", "DESCRIPTORS", "ALIGNERS", "METRICS", "DATASETS"})
+        EXPECT_TRUE(contains(r.out, head)) << head;
     EXPECT_NE(cli({"list", "plugins"}).status, 0);
+    EXPECT_NE(cli({"list", "metrics", "--format", "md"}).status, 0);  // md lists everything
+    EXPECT_NE(cli({"list", "--format", "html"}).status, 0);
+}
+
+// One kind at a time: exactly the methods of that kind, under its plural heading.
+TEST_F(CliList, OneKindListsExactlyItsMethods) {
+    const auto& reg = pcb::Registry::get();
+    for (pcb::StageKind kind :
+         {pcb::StageKind::filter, pcb::StageKind::upsampler, pcb::StageKind::detector,
+          pcb::StageKind::descriptor, pcb::StageKind::aligner}) {
+        const CommandResult r = cli({"list", pcb::plural(kind)});
+        ASSERT_EQ(r.status, 0) << r.output;
+        std::set<std::string> expected;
+        for (const auto& [name, m] : reg.methods())
+            if (m.kind() == kind && !test_only(name)) expected.insert(name);
+        EXPECT_FALSE(expected.empty());
+        EXPECT_EQ(listed_names(r.out), expected) << r.out;
+    }
 }
 
 // ---------------------------------------------------------------------------------------------
 
 using CliPlan = CliTest;
 
-TEST_F(CliPlan, PrintsEveryRunIdOfMakePlan) {
+TEST_F(CliPlan, WiringPrintsEveryRunIdOfMakePlan) {
     const std::string m = write_file("m.json", kManifest);
     const CommandResult r = cli({"plan", m});
     ASSERT_EQ(r.status, 0) << r.output;
@@ -207,7 +227,7 @@ TEST_F(CliPlan, PrintsEveryRunIdOfMakePlan) {
     EXPECT_EQ(run_lines, plan.runs.size()) << r.out;
 }
 
-TEST_F(CliPlan, JsonLinesCarryIdsAndAxes) {
+TEST_F(CliPlan, WiringJsonLinesCarryIdsAndAxes) {
     const std::string m = write_file("m.json", kManifest);
     const CommandResult r = cli({"plan", m, "--json"});
     ASSERT_EQ(r.status, 0) << r.output;

@@ -21,13 +21,9 @@ std::map<std::string, double> test_higher_compute(const pcb::MetricInput&, const
 }
 
 // No registered metric is higher-is-better yet: a test-only one.
-const bool kHigherRegistered = pcb::Registry::get().add(
-    pcb::MetricInfo{"test_higher_metric",
-                    1,
-                    "test only: a value where higher is better",
-                    {},
-                    {{"test_higher_metric", pcb::Direction::higher, "", "test only"}},
-                    test_higher_compute});
+PCB_REGISTER_METRIC("test_higher_metric", test_higher_compute, 1,
+                    "test only: a value where higher is better", pcb::params(),
+                    pcb::output("test_higher_metric", pcb::Direction::higher, "", "test only"));
 
 // 2 noise values x 2 filters = 4 runs.
 pcb::Plan compare_plan() {
@@ -88,7 +84,7 @@ protected:
 };
 
 TEST_F(CompareTest, BaselineIgnoresTimingAndSkipsFailedRuns) {
-    ASSERT_TRUE(kHigherRegistered);
+    ASSERT_NE(pcb::Registry::get().metric("test_higher_metric"), nullptr);
     ASSERT_EQ(plan.runs.size(), 4u);
     base_records[1]["status"] = "failed";
     const ojson b = pcb::make_baseline(plan, base_records);
@@ -113,7 +109,7 @@ TEST_F(CompareTest, BaselineIgnoresTimingAndSkipsFailedRuns) {
     }
 }
 
-TEST_F(CompareTest, IdenticalRecordsPass) {
+TEST_F(CompareTest, WiringIdenticalRecordsPass) {
     const auto r = compare();
     EXPECT_EQ(r.regressions, 0u);
     EXPECT_EQ(r.checked, 16u);  // 4 runs x 4 values

@@ -78,7 +78,7 @@ void check_cloud_stage(const MethodInfo& info, const Cloud& in) {
     EXPECT_NO_THROW(a.check(info.name));
     EXPECT_TRUE(same(a, b)) << "two runs with the same seed differ";
     for (const auto& p : a.points) ASSERT_TRUE(p.allFinite());
-    if (info.kind == StageKind::filter && !a.empty()) {  // filters keep the fields
+    if (info.kind() == StageKind::filter && !a.empty()) {  // filters keep the fields
         // (a normal estimator adds normals: the one filter that makes a field)
         EXPECT_EQ(a.has_normals(), in.has_normals() || info.name == "normals_pcl");
         EXPECT_EQ(a.has_colors(), in.has_colors());
@@ -138,9 +138,26 @@ void check_descriptor(const MethodInfo& info, const Cloud& in) {
     EXPECT_TRUE(same_bits(a, b)) << "two runs with the same seed differ";
 }
 
+// 600 points on three orthogonal planes (a corner: a rigid motion is determined by the points,
+// which ICP needs), 0.2 m a side.
+Cloud corner_cloud() {
+    std::mt19937_64 rng(12);
+    Cloud c;
+    for (int i = 0; i < 600; ++i) {
+        const float a = static_cast<float>(uniform01(rng) * 0.2),
+                    b = static_cast<float>(uniform01(rng) * 0.2);
+        c.points.push_back(i % 3 == 0 ? Vec3f(a, b, 0.f)
+                                      : (i % 3 == 1 ? Vec3f(a, 0.f, b) : Vec3f(0.f, a, b)));
+    }
+    return c;
+}
+
 // View B is view A moved by a small known motion; every 10th point is a keypoint with the same
-// made-up feature in both views, so the matches are all correct.
-void check_aligner(const MethodInfo& info, const Cloud& in) {
+// made-up feature in both views (distinct rows), so every match is correct and exact. Every
+// aligner must recover the motion (to 0.1 mm and 0.01 deg: float coordinates), report it the same
+// at 1 and 2 threads, and say it converged.
+void check_aligner(const MethodInfo& info) {
+    const Cloud in = corner_cloud();
     const Pose T_ab = Eigen::Translation3d(0.01, -0.005, 0.002) *
                       Eigen::AngleAxisd(0.05, Vec3d(0.3, 0.2, 1.0).normalized());
     Cloud b = in;
@@ -155,20 +172,39 @@ void check_aligner(const MethodInfo& info, const Cloud& in) {
         info.make_aligner(defaults(info))->align(source, target, Pose::Identity(), c1);
     const Alignment y =
         info.make_aligner(defaults(info))->align(source, target, Pose::Identity(), c2);
-    EXPECT_TRUE(x.T_target_source.matrix().allFinite());
+    ASSERT_TRUE(x.T_target_source.matrix().allFinite());
+    const double rte_m = (x.T_target_source.translation() - T_ab.translation()).norm();
+    const double rre_deg =
+        Eigen::AngleAxisd(T_ab.rotation().transpose() * x.T_target_source.rotation()).angle() *
+        180.0 / M_PI;
+    EXPECT_LT(rte_m, 1e-4) << "recovered translation off by " << rte_m << " m";
+    EXPECT_LT(rre_deg, 1e-2) << "recovered rotation off by " << rre_deg << " deg";
+    EXPECT_TRUE(x.converged);
     EXPECT_TRUE(x.T_target_source.isApprox(y.T_target_source, 0.0))
         << "two runs with the same seed differ";
     EXPECT_EQ(x.ransac_iterations, y.ransac_iterations);
     EXPECT_EQ(x.inliers, y.inliers);
 }
 
+// A method's file lives in the folder of its kind (methods/filters/, methods/detectors/, ...),
+// or in the folder of what it wraps when that serves several kinds (methods/external/); methods
+// the tests register for themselves live in tests/.
+TEST(Conformance, EveryMethodLivesInTheFolderOfItsKind) {
+    for (const auto& [name, info] : Registry::get().methods()) {
+        const std::string& src = info.source;
+        const bool in_kind =
+            src.find(std::string("/methods/") + plural(info.kind()) + "/") != std::string::npos;
+        const bool multi_kind = src.find("/methods/external/") != std::string::npos;
+        const bool test_only = src.find("/tests/") != std::string::npos;
+        EXPECT_TRUE(in_kind || multi_kind || test_only)
+            << name << " (" << to_string(info.kind()) << ") is registered in " << src;
+    }
+}
+
 TEST(Conformance, EveryMethodRunsAndIsDeterministic) {
     ASSERT_FALSE(Registry::get().methods().empty());
     for (const auto& [name, info] : Registry::get().methods()) {
         SCOPED_TRACE(name);
-        const int factories = !!info.make_cloud_stage + !!info.make_detector +
-                              !!info.make_descriptor + !!info.make_aligner;
-        ASSERT_EQ(factories, 1) << name << " needs exactly one factory";
         EXPECT_FALSE(info.doc.empty());
         for (const auto& p : info.params) {
             EXPECT_FALSE(p.doc.empty()) << p.name;
@@ -178,10 +214,21 @@ TEST(Conformance, EveryMethodRunsAndIsDeterministic) {
         }
         for (bool fields : {false, true}) {
             const Cloud in = tiny_cloud(fields);
-            if (info.make_cloud_stage) check_cloud_stage(info, in);
-            if (info.make_detector) check_detector(info, in);
-            if (info.make_descriptor) check_descriptor(info, in);
-            if (info.make_aligner) check_aligner(info, in);
+            switch (info.kind()) {
+                case StageKind::filter:
+                case StageKind::upsampler:
+                    check_cloud_stage(info, in);
+                    break;
+                case StageKind::detector:
+                    check_detector(info, in);
+                    break;
+                case StageKind::descriptor:
+                    check_descriptor(info, in);
+                    break;
+                case StageKind::aligner:
+                    if (!fields) check_aligner(info);  // on its own cloud (a corner)
+                    break;
+            }
         }
     }
 }
@@ -190,14 +237,15 @@ TEST(Conformance, EveryMethodRunsAndIsDeterministic) {
 // names the method, not a silently empty run. `identity` alone passes it on unchanged.
 TEST(Conformance, EveryCloudStageDetectorAndDescriptorRefusesAnEmptyCloudByName) {
     for (const auto& [name, info] : Registry::get().methods()) {
-        if (info.make_aligner || name == "identity") continue;
+        if (info.kind() == StageKind::aligner || name == "identity") continue;
         SCOPED_TRACE(name);
         Context ctx{5, 1};
         try {
             const Params p = defaults(info);
-            if (info.make_cloud_stage) info.make_cloud_stage(p)->apply(Cloud{}, ctx);
-            if (info.make_detector) info.make_detector(p)->detect(Cloud{}, ctx);
-            if (info.make_descriptor) info.make_descriptor(p)->describe(Cloud{}, Keypoints{}, ctx);
+            if (info.is_cloud_stage()) info.make_cloud_stage(p)->apply(Cloud{}, ctx);
+            if (info.kind() == StageKind::detector) info.make_detector(p)->detect(Cloud{}, ctx);
+            if (info.kind() == StageKind::descriptor)
+                info.make_descriptor(p)->describe(Cloud{}, Keypoints{}, ctx);
             ADD_FAILURE() << name << " accepted an empty cloud";
         } catch (const Error& e) {
             EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
@@ -386,7 +434,7 @@ void check_loader(const std::string& name, const DatasetInfo& info) {
 TEST(Conformance, EveryDatasetGeneratorIsSeeded) {
     for (const auto& [name, info] : Registry::get().datasets()) {
         SCOPED_TRACE(name);
-        if (info.loader) {
+        if (info.is_loader()) {
             check_loader(name, info);
             continue;
         }
@@ -412,7 +460,7 @@ TEST(Conformance, EveryLoaderFixtureNamesARegisteredLoader) {
     for (const auto& [name, fixture] : loader_fixtures()) {
         const DatasetInfo* info = Registry::get().dataset(name);
         ASSERT_NE(info, nullptr) << name << " has a fixture but is not registered";
-        EXPECT_TRUE(info->loader) << name;
+        EXPECT_TRUE(info->is_loader()) << name;
     }
 }
 

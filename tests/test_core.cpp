@@ -67,7 +67,8 @@ TEST(Hash, Sha256MatchesFipsVectors) {
 }
 
 TEST(Hash, DerivedSeedsDifferPerTagAndAreStable) {
-    EXPECT_EQ(derive_seed(7, "run"), derive_seed(7, "run"));
+    // Golden: splitmix64(7 ^ first 64 bits of sha256("abc")), computed with Python's hashlib.
+    EXPECT_EQ(derive_seed(7, "abc"), 905568999254573964ULL);
     EXPECT_NE(derive_seed(7, "run"), derive_seed(8, "run"));
     EXPECT_NE(derive_seed(7, "run"), derive_seed(7, "run2"));
     // SplitMix64 reference value (Vigna's splitmix64.c with state 0: first output).

@@ -226,7 +226,7 @@ TEST_F(EvalCli, FscoreValueNamesCarryTau) {
     EXPECT_EQ(num(j, "fscore@0.01"), 0.0);
 }
 
-TEST_F(EvalCli, NucOnOffMesh) {
+TEST_F(EvalCli, WiringNucOnOffMesh) {
     const std::string mesh = write_file("square.off", kSquareOff);
     std::vector<Vec3d> grid;
     for (int i = 0; i < 50; ++i)

@@ -85,9 +85,9 @@ TEST(ExternalTemplate, ConstructionChecksTheCommandAndTheExtras) {
         return what_of([&] {
             const MethodInfo* m = Registry::get().method(method);
             const Params p = resolve_params(m->params, given, method);
-            if (m->make_detector) m->make_detector(p);
-            if (m->make_cloud_stage) m->make_cloud_stage(p);
-            if (m->make_descriptor) m->make_descriptor(p);
+            if (m->kind() == StageKind::detector) m->make_detector(p);
+            if (m->is_cloud_stage()) m->make_cloud_stage(p);
+            if (m->kind() == StageKind::descriptor) m->make_descriptor(p);
         });
     };
     EXPECT_TRUE(contains(make("external_detector", json::object()),

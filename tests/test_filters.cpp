@@ -1,8 +1,8 @@
 // Filters: voxel_grid (ours) against voxel_grid_pcl (same voxels in the same order, centroids
 // within 1e-6, colours exact) on noisy clouds, boundary points, a sparse grid, min_points and
 // threads; voxel_grid_open3d, pass_through and uniform_sample_pcl against brute-force twins of
-// their documented rules; fps against core farthest_point_sample; mls_smooth_pcl on a noisy
-// plane. Every filter keeps the input's optional fields and refuses empty input.
+// their documented rules; fps against brute-force FPS over the finite points; mls_smooth_pcl on a
+// noisy plane. Every filter keeps the input's optional fields and refuses empty input.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -12,6 +12,7 @@
 #include "core/fps.hpp"
 #include "core/random.hpp"
 #include "core/registry.hpp"
+#include "fps_brute.hpp"
 
 namespace pcb {
 namespace {
@@ -145,11 +146,9 @@ TEST(VoxelGrid, TooSmallLeafAndBadInputThrow) {
         } catch (const Error& e) {
             EXPECT_NE(std::string(e.what()).find("larger leaf_m"), std::string::npos) << e.what();
         }
-        EXPECT_THROW(run(name, {{"leaf_m", 0.0}}, wide), Error);
-        EXPECT_THROW(run(name, {{"leaf_m", -1.0}}, wide), Error);
+        EXPECT_THROW(run(name, {{"leaf_m", 0.0}}, wide), ManifestError);  // the schema refuses
+        EXPECT_THROW(run(name, {{"leaf_m", -1.0}}, wide), ManifestError);
     }
-    const MethodInfo* info = Registry::get().method("voxel_grid");
-    EXPECT_THROW(info->make_cloud_stage(Params(json{{"leaf_m", 0.0}, {"min_points", 0}})), Error);
     Cloud with_nan = shell(500, 4);
     with_nan.points[10].x() = NAN;
     const json p = {{"leaf_m", 0.2}};
@@ -226,15 +225,25 @@ TEST(PassThrough, MatchesBruteForceWithInclusiveLimitsAndNegative) {
     EXPECT_THROW(run("pass_through", {{"axis", "x"}, {"axis2", "x"}}, in), Error);
 }
 
-TEST(Fps, ExactCountEqualsCoreFarthestPointSample) {
-    const Cloud in = shell(4000, 12);
-    const Cloud out = run("fps", {{"points", 300}}, in, 2);
-    const std::vector<size_t> idx = farthest_point_sample(in.points, 300, 0);
+// The fps filter against brute-force FPS over the finite points (the first finite point first),
+// mapped back to the input: non-finite points are skipped and never picked.
+TEST(Fps, ExactCountEqualsBruteForceOverTheFinitePoints) {
+    Cloud in = shell(2000, 12);
+    for (size_t i : {0u, 5u, 777u}) in.points[i] = Vec3f(NAN, 0.f, 0.f);
+    in.points[1500].z() = INFINITY;
+    std::vector<Vec3f> finite;
+    std::vector<size_t> where;
+    for (size_t i = 0; i < in.size(); ++i)
+        if (std::isfinite(in.points[i].x()) && std::isfinite(in.points[i].y()) &&
+            std::isfinite(in.points[i].z()))
+            finite.push_back(in.points[i]), where.push_back(i);
+    ASSERT_EQ(finite.size(), 1996u);
+    const Cloud out = run("fps", {{"points", 200}}, in, 2);
     Cloud expect = in.empty_like();
-    for (size_t i : idx) expect.push_from(in, i);
+    for (size_t k : test::fps_brute(finite, 200, 0)) expect.push_from(in, where[k]);
     EXPECT_TRUE(identical(out, expect));
-    EXPECT_EQ(run("fps", {{"ratio", 0.25}}, in).size(), 1000u);
-    EXPECT_EQ(run("fps", {{"points", 9000}}, in).size(), in.size());  // more than N keeps all
+    EXPECT_EQ(run("fps", {{"ratio", 0.25}}, in).size(), 499u);            // round(0.25 * 1996)
+    EXPECT_EQ(run("fps", {{"points", 9000}}, in).size(), finite.size());  // more keeps all
 }
 
 // Brute force of UniformSampling's rule: one kept input point per occupied float cell, the one

@@ -1,4 +1,4 @@
-// GNG (methods/filters/gng.hpp) against its naive twin (tests/gng_naive.hpp): the grid's two
+// GNG (kernels/gng/gng.hpp) against its naive twin (tests/gng_naive.hpp): the grid's two
 // nearest neurons are the linear scan's for every signal; with the same (lazy) bookkeeping the
 // two networks are bit for bit the same; with eager decay they agree statistically. Plus the
 // filter adapter and the parameter checks (the heap, cell lists and link lists:
@@ -16,7 +16,7 @@
 #include "core/knn.hpp"
 #include "core/random.hpp"
 #include "core/registry.hpp"
-#include "methods/filters/gng.hpp"
+#include "kernels/gng/gng.hpp"
 #include "tests/gng_naive.hpp"
 
 namespace pcb {

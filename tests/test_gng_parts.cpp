@@ -1,4 +1,4 @@
-// The fast GNG's parts against brute-force models (methods/filters/gng_heap.hpp, gng_cells.hpp,
+// The fast GNG's parts against brute-force models (kernels/gng/gng_heap.hpp, gng_cells.hpp,
 // gng_links.hpp): random operations, and after each one the state a linear model holds.
 #include <gtest/gtest.h>
 
@@ -8,9 +8,9 @@
 #include <vector>
 
 #include "core/random.hpp"
-#include "methods/filters/gng_cells.hpp"
-#include "methods/filters/gng_heap.hpp"
-#include "methods/filters/gng_links.hpp"
+#include "kernels/gng/gng_cells.hpp"
+#include "kernels/gng/gng_heap.hpp"
+#include "kernels/gng/gng_links.hpp"
 
 namespace pcb {
 namespace {

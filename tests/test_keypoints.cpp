@@ -291,15 +291,7 @@ TEST(Detectors, ErrorsNameTheMethod) {
     EXPECT_THROW(run("harris3d", {{"response", "moravec"}}, two_planes()), ManifestError);
     EXPECT_THROW(run("iss", {{"salient_radius_m", 0.0}}, two_planes()), ManifestError);
     EXPECT_THROW(run("uniform", {{"leaf_m", -1.0}}, two_planes()), ManifestError);
-    // Constructors check too (Params built without the schema).
-    const MethodInfo* iss = Registry::get().method("iss");
-    json bad = resolve_params(iss->params, json::object(), "iss").values();
-    bad["non_max_radius_m"] = 0.0;
-    EXPECT_THROW(iss->make_detector(Params(bad)), Error);
-    const MethodInfo* harris = Registry::get().method("harris3d");
-    bad = resolve_params(harris->params, json::object(), "harris3d").values();
-    bad["response"] = "moravec";
-    EXPECT_THROW(harris->make_detector(Params(bad)), Error);
+    EXPECT_THROW(run("iss", {{"non_max_radius_m", 0.0}}, two_planes()), ManifestError);
 }
 
 }  // namespace

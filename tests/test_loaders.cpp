@@ -160,7 +160,7 @@ KittiFixture write_kitti(const std::string& base, bool with_poses = true) {
 TEST_F(Loaders, KittiPosesComposeTrInverseP_Tr) {
     const KittiFixture f = write_kitti(dir_.string());
     const DatasetInfo& d = dataset("kitti_odometry");
-    EXPECT_TRUE(d.loader);
+    EXPECT_TRUE(d.is_loader());
     const Params p = params("kitti_odometry", {{"root", f.root}});
     ASSERT_EQ(d.items(p), (std::vector<std::string>{"000000", "000001", "000002"}));
     const auto poses = d.poses(p);
@@ -291,7 +291,7 @@ TEST_F(Loaders, FragmentsTabMapsBOntoA) {
     put("7-scenes-redkitchen-evaluation/gt.log",
         gt_block(f, 0, 1, 3) + gt_block(f, 0, 2, 3) + gt_block(f, 1, 2, 3));
     const DatasetInfo& d = dataset("fragments_3dmatch");
-    EXPECT_TRUE(d.loader);
+    EXPECT_TRUE(d.is_loader());
     const Params p =
         params("fragments_3dmatch",
                {{"root", dir}, {"gt_log", "../7-scenes-redkitchen-evaluation/gt.log"}});
@@ -368,7 +368,7 @@ TEST_F(Loaders, ModelNetLayoutClassesSplitsAndGluedOff) {
     put("ModelNet40/table/test/table_0001.off", cube_off(Vec3d(-5, 5, 5), 0.5, true));
     put("ModelNet40/README.txt", "not a class\n");
     const DatasetInfo& d = dataset("modelnet40");
-    EXPECT_TRUE(d.loader);
+    EXPECT_TRUE(d.is_loader());
     const std::string root = path("ModelNet40");
     EXPECT_EQ(
         d.items(params("modelnet40", {{"root", root}})),
@@ -466,7 +466,7 @@ TEST_F(Loaders, PuFolderMatchesGtAndMeshByStem) {
     }
     put(base + "input_2048/input_2048/readme.md", "ignored\n");
     const DatasetInfo& d = dataset("pu_folder");
-    EXPECT_TRUE(d.loader);
+    EXPECT_TRUE(d.is_loader());
     const Params p = params("pu_folder", {{"input_dir", path(base + "input_2048/input_2048")},
                                           {"gt_dir", path(base + "input_2048/gt_8192")},
                                           {"mesh_dir", path(base + "original_meshes")}});
@@ -537,7 +537,7 @@ TEST_F(Loaders, CloudFolderReadsSortedFilesAndEveryPosesFormat) {
     const std::string dir = path("views");
     const Views v = write_views(dir);
     const DatasetInfo& d = dataset("cloud_folder");
-    EXPECT_TRUE(d.loader);
+    EXPECT_TRUE(d.is_loader());
     const Params bare = params("cloud_folder", {{"root", dir}});
     ASSERT_EQ(d.items(bare), v.names);
     EXPECT_FALSE(d.make(bare, "scan_b.pcd", 0).pose.has_value());

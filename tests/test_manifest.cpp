@@ -17,6 +17,7 @@
 #include "core/error.hpp"
 #include "core/hash.hpp"
 #include "core/registry.hpp"
+#include "harness/labels.hpp"
 #include "harness/manifest.hpp"
 
 namespace {

@@ -118,13 +118,15 @@ TEST(NucGeodesic, NeverCountsMoreThanNucInTheSameDisk) {
     const int seeds = 24;
     const Cloud pred = surface_sample(fandisk, n, 5);
     const double p = 0.01;
-    const auto cache = make_metric_cache();
+    // One cache per metric: the projection onto the mesh is computed by each on its own, so a
+    // fault in the shared work cannot cancel out.
+    const auto geo_cache = make_metric_cache(), euc_cache = make_metric_cache();
     long fewer = 0, total_geo = 0, total_euc = 0;  // measured: 21 fewer, 4762 vs 5337 points
     for (uint64_t seed = 0; seed < static_cast<uint64_t>(seeds); ++seed) {
         SCOPED_TRACE(seed);
         const long geo =
-            one_disk_count(run("nuc_geodesic", pred, fandisk, p, 1, seed, 1, cache), n, p);
-        const long euc = one_disk_count(run("nuc", pred, fandisk, p, 1, seed, 1, cache), n, p);
+            one_disk_count(run("nuc_geodesic", pred, fandisk, p, 1, seed, 1, geo_cache), n, p);
+        const long euc = one_disk_count(run("nuc", pred, fandisk, p, 1, seed, 1, euc_cache), n, p);
         EXPECT_LE(geo, euc);
         EXPECT_GT(geo, 0);  // the centre's own neighbourhood is always reached
         fewer += geo < euc;

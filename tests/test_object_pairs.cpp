@@ -47,7 +47,7 @@ TEST(ObjectPairs, ItemsAreMeshAndIndex) {
             info().items(params({{"meshes", "fandisk,nope"}}));
         },
         {"nope", "known"}));
-    EXPECT_FALSE(info().loader);
+    EXPECT_FALSE(info().is_loader());
 }
 
 TEST(ObjectPairs, ScannedViewsAreNoisyPartialAndRegistered) {

@@ -101,7 +101,7 @@ TEST(Pairs, RunnerGivesBothViewsToTheStagesAndTheMetrics) {
     EXPECT_EQ(a["data_seed_b"], b["data_seed"]);
 }
 
-TEST(Pairs, ExportReadsBackThroughCloudFolder) {
+TEST(Pairs, WiringExportReadsBackThroughCloudFolder) {
     test::TempDir dir;
     const std::string manifest = dir.file("m.json");
     std::ofstream(manifest) << room_manifest({{"gap", 1}}, 3).dump();

@@ -10,7 +10,7 @@
 #include "core/error.hpp"
 #include "core/random.hpp"
 #include "core/registry.hpp"
-#include "methods/registration/ransac.hpp"
+#include "kernels/ransac/ransac.hpp"
 
 namespace pcb {
 namespace {

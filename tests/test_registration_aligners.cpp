@@ -3,12 +3,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include "core/error.hpp"
 #include "core/random.hpp"
 #include "core/registry.hpp"
-#include "methods/registration/ransac.hpp"
 
 namespace pcb {
 namespace {
@@ -68,16 +68,31 @@ Scene make_scene() {
 }
 
 // 1-NN matches that are true pairs (target row n - 1 - i): the inliers every peer should report.
+// The nearest target row of each source row by brute force in double, independent of the
+// matcher the aligners use.
 int64_t true_matches(const Scene& s) {
-    int64_t n = 0;
-    for (const auto& m : ransac::match_features(s.f_src, s.f_dst, {}, 1))
-        n += m.target == static_cast<int64_t>(s.kp_src.size()) - 1 - m.source;
-    return n;
+    const size_t n = s.kp_src.size(), dim = static_cast<size_t>(s.f_src.dim);
+    int64_t hits = 0;
+    for (size_t i = 0; i < n; ++i) {
+        double best = std::numeric_limits<double>::infinity();
+        size_t arg = 0;
+        for (size_t j = 0; j < n; ++j) {
+            double d = 0.0;
+            for (size_t k = 0; k < dim; ++k) {
+                const double e = double(s.f_src.row(i)[k]) - s.f_dst.row(j)[k];
+                d += e * e;
+            }
+            if (d < best) best = d, arg = j;
+        }
+        hits += arg == n - 1 - i;
+    }
+    return hits;
 }
 
 std::unique_ptr<Aligner> make(const std::string& name, const json& given) {
     const MethodInfo* info = Registry::get().method(name);
-    if (!info || !info->make_aligner) throw Error(name + " is not a registered aligner");
+    if (!info || info->kind() != StageKind::aligner)
+        throw Error(name + " is not a registered aligner");
     return info->make_aligner(resolve_params(info->params, given, name));
 }
 
@@ -86,7 +101,7 @@ TEST(AlignerRegistry, EveryRegistrationAdapterIsRegisteredWithValidDefaults) {
         SCOPED_TRACE(name);
         const MethodInfo* info = Registry::get().method(name);
         ASSERT_NE(info, nullptr);
-        EXPECT_EQ(info->kind, StageKind::aligner);
+        EXPECT_EQ(info->kind(), StageKind::aligner);
         EXPECT_FALSE(info->doc.empty());
         for (const auto& p : info->params) EXPECT_FALSE(p.doc.empty()) << p.name;
         EXPECT_NO_THROW(make(name, json::object()));

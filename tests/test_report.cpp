@@ -263,7 +263,7 @@ TEST_F(ReportTables, LatexBooktabsAndEscapes) {
     EXPECT_EQ(hd.find("—"), std::string::npos) << hd;
 }
 
-TEST_F(ReportTables, WriteTablesFilesAndFormats) {
+TEST_F(ReportTables, WiringWriteTablesFilesAndFormats) {
     TempDir dir;
     const std::string all = pcb::write_tables(dir.path, tables, {"md", "csv", "tex"});
     for (const auto& t : tables) {

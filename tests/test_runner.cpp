@@ -89,6 +89,8 @@ TEST(Runner, RecordsFailuresAndResumes) {
 TEST(Runner, ShardsPartitionThePlan) {
     TempDir dir;
     const Plan plan = plan_in(dir, manifest_text(500));
+    // Each shard writes exactly its runs (the record ids new after it ran, against the id's own
+    // first 8 hex digits modulo 3), no record twice, and together every run of the plan.
     std::set<std::string> seen;
     size_t total = 0;
     for (int i = 0; i < 3; ++i) {
@@ -99,13 +101,18 @@ TEST(Runner, ShardsPartitionThePlan) {
         opt.progress = false;
         const RunSummary s = run_plan(plan, opt);
         total += s.in_shard;
-        for (const auto& run : plan.runs)
-            if (shard_of(run.run_id, 3) == i) {
-                EXPECT_TRUE(seen.insert(run.run_id).second);
-            }
+        size_t fresh = 0;
+        for (const auto& [id, record] : load_records(dir.file("out"))) {
+            if (seen.count(id)) continue;
+            ++fresh;
+            seen.insert(id);
+            EXPECT_EQ(std::stoull(id.substr(0, 8), nullptr, 16) % 3, static_cast<uint64_t>(i))
+                << id << " written by shard " << i;
+        }
+        EXPECT_EQ(fresh, s.in_shard);
     }
     EXPECT_EQ(total, plan.runs.size());
-    EXPECT_EQ(load_records(dir.file("out")).size(), plan.runs.size());
+    EXPECT_EQ(seen.size(), plan.runs.size());
     RunOptions bad;
     bad.out_dir = dir.file("out");
     bad.shard_index = 3;

@@ -24,35 +24,14 @@
 #include "datasets/catalogue.hpp"
 #include "datasets/poisson_disk.hpp"
 #include "datasets/sampling.hpp"
+#include "fps_brute.hpp"
 
 namespace pcb {
 namespace {
 
-// --- Farthest point sampling ---
+using test::fps_brute;
 
-// Brute force: every step recomputes each unpicked point's distance to the picked set.
-std::vector<size_t> fps_brute(const std::vector<Vec3f>& p, size_t n, size_t start) {
-    std::vector<size_t> out{start};
-    std::vector<char> picked(p.size(), 0);
-    picked[start] = 1;
-    while (out.size() < n) {
-        double best = -1;
-        size_t arg = 0;
-        for (size_t i = 0; i < p.size(); ++i) {
-            if (picked[i]) continue;
-            double d = std::numeric_limits<double>::infinity();
-            for (size_t j : out) {
-                const double dx = double(p[i].x()) - p[j].x(), dy = double(p[i].y()) - p[j].y(),
-                             dz = double(p[i].z()) - p[j].z();
-                d = std::min(d, dx * dx + dy * dy + dz * dz);
-            }
-            if (d > best) best = d, arg = i;
-        }
-        picked[arg] = 1;
-        out.push_back(arg);
-    }
-    return out;
-}
+// --- Farthest point sampling ---
 
 std::vector<Vec3f> random_points(size_t n, uint64_t seed) {
     std::mt19937_64 rng(seed);

@@ -11,7 +11,7 @@
 #include "core/error.hpp"
 #include "core/random.hpp"
 #include "core/registry.hpp"
-#include "methods/filters/sor_kernel.hpp"
+#include "kernels/sor/sor_kernel.hpp"
 
 namespace pcb {
 namespace {

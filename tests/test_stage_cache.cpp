@@ -12,6 +12,7 @@
 #include "core/error.hpp"
 #include "core/random.hpp"
 #include "core/registry.hpp"
+#include "harness/execute.hpp"
 #include "harness/manifest.hpp"
 #include "harness/runner.hpp"
 #include "harness/stage_cache.hpp"

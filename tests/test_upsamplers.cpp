@@ -2,7 +2,7 @@
 // the output stays on the sphere (radial deviation below stated bounds), reaches exactly
 // ratio * N points, covers the sphere better than the input (one-sided NN distance from a dense
 // reference), keeps the input's fields with normals turned outwards, and is repeatable. The
-// output-size protocol (upsample_util) against core farthest_point_sample, and
+// output-size protocol (upsample_util) against brute-force FPS (tests/fps_brute.hpp), and
 // random_uniform_density's point count against PCL's own rule.
 #include <gtest/gtest.h>
 
@@ -13,6 +13,7 @@
 #include "core/knn.hpp"
 #include "core/random.hpp"
 #include "core/registry.hpp"
+#include "fps_brute.hpp"
 #include "methods/upsamplers/upsample_util.hpp"
 
 namespace pcb {
@@ -158,11 +159,13 @@ TEST(Upsamplers, RandomDensityIsSeededAndMakesPclsCount) {
 TEST(Upsamplers, FitToTargetIsFpsOrCountsTheShortfall) {
     Cloud made = sphere(500, 2, true);
     made.points[7] = Vec3f(NAN, 0.f, 0.f);  // dropped before anything else
-    Cloud finite = finite_points(made);
+    Cloud finite = made.empty_like();       // by hand: every point but the 8th
+    for (size_t i = 0; i < made.size(); ++i)
+        if (i != 7) finite.push_from(made, i);
     ASSERT_EQ(finite.size(), 499u);
     Context ctx{1, 1};
     const Cloud down = fit_to_target(made, 123, ctx, "t");
-    const std::vector<size_t> idx = farthest_point_sample(finite.points, 123, 0);
+    const std::vector<size_t> idx = test::fps_brute(finite.points, 123, 0);
     ASSERT_EQ(down.size(), 123u);
     for (size_t i = 0; i < idx.size(); ++i) {
         EXPECT_EQ(down.points[i], finite.points[idx[i]]);

@@ -8,7 +8,9 @@
 namespace pcb {
 
 struct NormalOptions {
-    double radius_m = 0.1;  // neighbourhood radius of the plane fit (papers/000: 0.1 m)
+    /// Neighbourhood radius of the plane fit. No default: every caller passes its stage's
+    /// parameter (the schemas hold the defaults).
+    double radius_m;
     /// Normals are flipped to face this point. A sensor's view has the sensor at its origin, so
     /// the default orients every normal towards the sensor (PCL's default viewpoint too).
     Vec3f viewpoint = Vec3f::Zero();

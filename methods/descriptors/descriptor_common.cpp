@@ -19,19 +19,10 @@ void check_describe_input(const std::string& method, const Cloud& cloud, const K
                         " is outside the cloud of " + std::to_string(cloud.size()) + " points");
 }
 
-double positive_real(const Params& p, const std::string& name, const std::string& method) {
-    const double v = p.real(name);
-    if (!(v > 0.0) || !std::isfinite(v))
-        throw Error(method + ": " + name + " must be positive, got " + std::to_string(v));
-    return v;
-}
-
 bool is_finite(const Vec3f& v) { return v.allFinite(); }
 
 std::vector<Vec3f> unit_normals(const Cloud& cloud, double normal_radius_m, int threads) {
-    NormalOptions options;
-    options.radius_m = normal_radius_m;
-    std::vector<Vec3f> normals = normals_for(cloud, options, threads);
+    std::vector<Vec3f> normals = normals_for(cloud, NormalOptions{normal_radius_m}, threads);
     const Vec3f nan = Vec3f::Constant(std::numeric_limits<float>::quiet_NaN());
     for (auto& n : normals) {
         const float norm = n.norm();

@@ -26,8 +26,6 @@
 
 namespace pcb {
 
-/// Throws pcb::Error "<method>: ..." for an empty cloud, a partly filled field or keypoint
-/// vectors of different lengths, or a source_index out of range.
 /// The `normal_radius_m` parameter every normal-using descriptor declares.
 inline ParamSpec normal_radius_param() {
     return param("normal_radius_m", 0.1, positive(),
@@ -36,10 +34,9 @@ inline ParamSpec normal_radius_param() {
                  "m");
 }
 
+/// Throws pcb::Error "<method>: ..." for an empty cloud, a partly filled field or keypoint
+/// vectors of different lengths, or a source_index out of range.
 void check_describe_input(const std::string& method, const Cloud& cloud, const Keypoints& kp);
-
-/// p.real(name), checked finite and > 0 (throws pcb::Error "<method>: <name> must be ...").
-double positive_real(const Params& p, const std::string& name, const std::string& method);
 
 /// normals_for(cloud, {normal_radius_m}, threads) scaled to unit length; a zero or non-finite
 /// normal becomes NaN (undefined).

@@ -22,8 +22,7 @@ constexpr int kDim = 33;
 struct Fpfh final : Descriptor {
     double radius_m, normal_radius_m;
     explicit Fpfh(const Params& p)
-        : radius_m(positive_real(p, "radius_m", "fpfh")),
-          normal_radius_m(positive_real(p, "normal_radius_m", "fpfh")) {}
+        : radius_m(p.real("radius_m")), normal_radius_m(p.real("normal_radius_m")) {}
 
     Features describe(const Cloud& cloud, const Keypoints& kp, Context& ctx) const override {
         check_describe_input("fpfh", cloud, kp);

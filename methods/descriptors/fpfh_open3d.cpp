@@ -33,11 +33,9 @@ struct FpfhOpen3d final : Descriptor {
     double radius_m, normal_radius_m;
     int max_nn;
     explicit FpfhOpen3d(const Params& p)
-        : radius_m(positive_real(p, "radius_m", "fpfh_open3d")),
-          normal_radius_m(positive_real(p, "normal_radius_m", "fpfh_open3d")),
-          max_nn(static_cast<int>(p.integer("max_nn"))) {
-        if (max_nn < 2) throw Error("fpfh_open3d: max_nn must be >= 2");
-    }
+        : radius_m(p.real("radius_m")),
+          normal_radius_m(p.real("normal_radius_m")),
+          max_nn(static_cast<int>(p.integer("max_nn"))) {}
 
     Features describe(const Cloud& cloud, const Keypoints& kp, Context& ctx) const override {
         check_describe_input("fpfh_open3d", cloud, kp);

@@ -25,10 +25,10 @@ using Frames = pcl::PointCloud<pcl::ReferenceFrame>;
 
 struct ShotConfig {
     double radius_m, lrf_radius_m, normal_radius_m;
-    ShotConfig(const Params& p, const std::string& method)
-        : radius_m(positive_real(p, "radius_m", method)),
+    explicit ShotConfig(const Params& p)
+        : radius_m(p.real("radius_m")),
           lrf_radius_m(p.real("lrf_radius_m") > 0.0 ? p.real("lrf_radius_m") : radius_m),
-          normal_radius_m(positive_real(p, "normal_radius_m", method)) {}
+          normal_radius_m(p.real("normal_radius_m")) {}
 };
 
 bool frame_ok(const pcl::ReferenceFrame& f) {
@@ -83,7 +83,7 @@ void run_shot(Est& est, const ShotConfig& c, const typename pcl::PointCloud<P>::
 
 struct Shot final : Descriptor {
     ShotConfig c;
-    explicit Shot(const Params& p) : c(p, "shot") {}
+    explicit Shot(const Params& p) : c(p) {}
 
     Features describe(const Cloud& cloud, const Keypoints& kp, Context& ctx) const override {
         check_describe_input("shot", cloud, kp);
@@ -119,7 +119,7 @@ pcl::PointCloud<Rgba>::Ptr coloured(const pcl::PointCloud<pcl::PointXYZ>& xyz,
 
 struct ShotColor final : Descriptor {
     ShotConfig c;
-    explicit ShotColor(const Params& p) : c(p, "shot_color") {}
+    explicit ShotColor(const Params& p) : c(p) {}
 
     Features describe(const Cloud& cloud, const Keypoints& kp, Context& ctx) const override {
         check_describe_input("shot_color", cloud, kp);

@@ -27,18 +27,11 @@ struct SpinImage final : Descriptor {
     double radius_m, support_angle_cos, normal_radius_m;
     int image_width, min_neighbours;
     explicit SpinImage(const Params& p)
-        : radius_m(positive_real(p, "radius_m", "spin_image")),
+        : radius_m(p.real("radius_m")),
           support_angle_cos(p.real("support_angle_cos")),
-          normal_radius_m(positive_real(p, "normal_radius_m", "spin_image")),
+          normal_radius_m(p.real("normal_radius_m")),
           image_width(static_cast<int>(p.integer("image_width"))),
-          min_neighbours(static_cast<int>(p.integer("min_neighbours"))) {
-        if (image_width < 1 || image_width > kMaxWidth)
-            throw Error("spin_image: image_width must be in [1, 16], got " +
-                        std::to_string(image_width));
-        if (!(support_angle_cos >= 0.0 && support_angle_cos <= 1.0))
-            throw Error("spin_image: support_angle_cos must be in [0, 1]");
-        if (min_neighbours < 2) throw Error("spin_image: min_neighbours must be >= 2");
-    }
+          min_neighbours(static_cast<int>(p.integer("min_neighbours"))) {}
     int dim() const { return (image_width + 1) * (2 * image_width + 1); }
 
     Features describe(const Cloud& cloud, const Keypoints& kp, Context& ctx) const override {
@@ -80,7 +73,8 @@ PCB_REGISTER_DESCRIPTOR(
     "spin_image", SpinImage, 1,
     "PCL SpinImageEstimation: (w+1) x (2w+1) spin image about the keypoint's normal",
     param("radius_m", 0.25, positive(), "support radius (the image's extent)", "m"),
-    param("image_width", 8, in_range(1, 16), "bins along alpha (w); dim = (w+1)(2w+1)", "bins"),
+    param("image_width", 8, in_range(1, kMaxWidth), "bins along alpha (w); dim = (w+1)(2w+1)",
+          "bins"),
     param("support_angle_cos", 0.0, in_range(0.0, 1.0),
           "neighbours with |cos(normal angle)| below this are left out (0: none)"),
     param("min_neighbours", 2, at_least(2),

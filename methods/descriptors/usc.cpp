@@ -21,9 +21,9 @@ constexpr int kDim = 1960;
 struct Usc final : Descriptor {
     double radius_m, minimal_radius_m, point_density_radius_m, local_radius_m;
     explicit Usc(const Params& p)
-        : radius_m(positive_real(p, "radius_m", "usc")),
-          minimal_radius_m(positive_real(p, "minimal_radius_m", "usc")),
-          point_density_radius_m(positive_real(p, "point_density_radius_m", "usc")),
+        : radius_m(p.real("radius_m")),
+          minimal_radius_m(p.real("minimal_radius_m")),
+          point_density_radius_m(p.real("point_density_radius_m")),
           local_radius_m(p.real("local_radius_m") > 0.0 ? p.real("local_radius_m") : radius_m) {
         if (!(minimal_radius_m < radius_m))
             throw Error("usc: minimal_radius_m (" + std::to_string(minimal_radius_m) +

@@ -24,7 +24,7 @@
 #include <limits>
 
 #include "core/registry.hpp"
-#include "methods/filters/sor_kernel.hpp"
+#include "kernels/sor/sor_kernel.hpp"
 
 namespace pcb {
 namespace {

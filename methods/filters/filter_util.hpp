@@ -22,18 +22,6 @@ inline bool finite_bounds(const std::vector<Vec3f>& points, Vec3f& lo, Vec3f& hi
     return true;
 }
 
-/// The finite points of `cloud` with every field it carries and, in `index`, where each came from.
-inline Cloud finite_points(const Cloud& cloud, std::vector<size_t>* index = nullptr) {
-    Cloud out = cloud.empty_like(cloud.size());
-    if (index) index->clear();
-    for (size_t i = 0; i < cloud.size(); ++i) {
-        if (!cloud.points[i].allFinite()) continue;
-        out.push_from(cloud, i);
-        if (index) index->push_back(i);
-    }
-    return out;
-}
-
 /// The size a subsampler keeps from n points: `points` when > 0, else round(ratio * n); at
 /// most n (asking for more keeps all).
 inline size_t count_to_keep(int64_t points, double ratio, size_t n) {

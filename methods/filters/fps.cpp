@@ -20,21 +20,14 @@ namespace {
 struct Fps final : CloudStage {
     int64_t points;
     double ratio;
-    explicit Fps(const Params& p) : points(p.integer("points")), ratio(p.real("ratio")) {
-        if (points < 0) throw Error("fps: points must be >= 0");
-        if (!(ratio > 0.0 && ratio <= 1.0)) throw Error("fps: ratio must be in (0, 1]");
-    }
+    explicit Fps(const Params& p) : points(p.integer("points")), ratio(p.real("ratio")) {}
 
     Cloud apply(const Cloud& input, Context& ctx) const override {
         if (input.empty()) throw Error("fps: empty input cloud");
-        std::vector<size_t> finite;  // input index of each candidate
+        const std::vector<size_t> finite = finite_indices(input);  // of each candidate
         std::vector<Vec3f> candidates;
-        finite.reserve(input.size()), candidates.reserve(input.size());
-        for (size_t i = 0; i < input.size(); ++i) {
-            const Vec3f& p = input.points[i];
-            if (!p.allFinite()) continue;
-            finite.push_back(i), candidates.push_back(p);
-        }
+        candidates.reserve(finite.size());
+        for (size_t i : finite) candidates.push_back(input.points[i]);
         const size_t keep = count_to_keep(points, ratio, candidates.size());
         const std::vector<size_t> picks =
             farthest_point_sample(candidates, keep, 0, std::max(1, ctx.threads));

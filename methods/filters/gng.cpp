@@ -2,7 +2,7 @@
 // trained network's neurons; each takes the normal, colour and intensity of its nearest input
 // point (the fields the input has). The topology (edge list) is not part of a Cloud: call
 // grow_gng (gng.hpp) for it; the record gets its size as counts "edges".
-#include "methods/filters/gng.hpp"
+#include "kernels/gng/gng.hpp"
 
 #include <algorithm>
 #include <string>
@@ -30,7 +30,6 @@ GngConfig config_from(const Params& p) {
     c.alpha = p.real("alpha");
     c.beta = p.real("beta");
     c.max_signals = p.integer("max_signals");
-    c.check();
     return c;
 }
 
@@ -68,8 +67,10 @@ PCB_REGISTER_FILTER(
     "Growing Neural Gas (Fritzke 1995; grid, lazy decay and heap of Fiser et al. 2013): neuron "
     "positions, each with the fields of its nearest input point; stops at `neurons` (at most the "
     "input's point count) or max_signals; the edge list is available from grow_gng "
-    "(methods/filters/gng.hpp)",
-    param("neurons", static_cast<int>(kDefaults.neurons), at_least(2),
+    "(kernels/gng/gng.hpp)",
+    // The upper bound is GngConfig::check()'s (kernels/gng/gng_trainer.cpp).
+    param("neurons", static_cast<int>(kDefaults.neurons),
+          in_range(2, static_cast<double>(int64_t{1} << 31)),
           "network size at which training stops, at most the input's point count (papers/000: "
           "5000, 10000, 20000)",
           "neurons"),

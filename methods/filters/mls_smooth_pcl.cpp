@@ -32,12 +32,10 @@ pcl::MLSResult::ProjectionMethod projection_of(const std::string& name) {
 }
 
 // Input indices of the finite points, or null when every point is finite.
-pcl::IndicesPtr finite_indices(const Cloud& in) {
-    auto idx = std::make_shared<pcl::Indices>();
-    for (size_t i = 0; i < in.size(); ++i)
-        if (in.points[i].allFinite()) idx->push_back(static_cast<pcl::index_t>(i));
-    if (idx->size() == in.size()) return nullptr;
-    return idx;
+pcl::IndicesPtr pcl_finite_indices(const Cloud& in) {
+    const std::vector<size_t> finite = pcb::finite_indices(in);
+    if (finite.size() == in.size()) return nullptr;
+    return std::make_shared<pcl::Indices>(finite.begin(), finite.end());
 }
 
 struct MlsSmoothPcl final : CloudStage {
@@ -49,11 +47,7 @@ struct MlsSmoothPcl final : CloudStage {
         : radius_m(p.real("search_radius_m")),
           order(static_cast<int>(p.integer("polynomial_order"))),
           compute_normals(p.boolean("compute_normals")),
-          projection(projection_of(p.str("projection"))) {
-        if (!(radius_m > 0.0) || !std::isfinite(radius_m))
-            throw Error("mls_smooth_pcl: search_radius_m must be positive");
-        if (order < 1) throw Error("mls_smooth_pcl: polynomial_order must be >= 1");
-    }
+          projection(projection_of(p.str("projection"))) {}
 
     // PCL's output points with the input index of each, sorted by that index.
     std::pair<pcl::PointCloud<pcl::PointNormal>, std::vector<size_t>> run(const Cloud& in,
@@ -62,7 +56,7 @@ struct MlsSmoothPcl final : CloudStage {
         pc->is_dense = false;
         Mls mls;
         mls.setInputCloud(pc);
-        if (auto idx = finite_indices(in)) mls.setIndices(idx);
+        if (auto idx = pcl_finite_indices(in)) mls.setIndices(idx);
         mls.setSearchMethod(std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>(false));
         mls.setSearchRadius(radius_m);
         mls.setPolynomialOrder(order);

@@ -21,12 +21,11 @@ namespace {
 struct NormalsPcl final : CloudStage {
     NormalOptions options;
     bool drop;
-    explicit NormalsPcl(const Params& p) : drop(p.str("undefined") == "drop") {
-        options.radius_m = p.real("radius_m");
-        options.viewpoint = Vec3f(static_cast<float>(p.real("viewpoint_x_m")),
-                                  static_cast<float>(p.real("viewpoint_y_m")),
-                                  static_cast<float>(p.real("viewpoint_z_m")));
-    }
+    explicit NormalsPcl(const Params& p)
+        : options{p.real("radius_m"), Vec3f(static_cast<float>(p.real("viewpoint_x_m")),
+                                            static_cast<float>(p.real("viewpoint_y_m")),
+                                            static_cast<float>(p.real("viewpoint_z_m")))},
+          drop(p.str("undefined") == "drop") {}
 
     Cloud apply(const Cloud& input, Context& ctx) const override {
         if (input.empty()) throw Error("normals_pcl: empty input cloud");

@@ -8,7 +8,7 @@
 // sor_pcl's on the same input; points with a non-finite coordinate are kept, as PCL keeps them.
 // Output: the kept points in input order with every optional field. Threads change nothing.
 #include "core/registry.hpp"
-#include "methods/filters/sor_kernel.hpp"
+#include "kernels/sor/sor_kernel.hpp"
 
 namespace pcb {
 namespace {

@@ -25,7 +25,7 @@
 
 #include "core/omp_scope.hpp"
 #include "core/registry.hpp"
-#include "methods/filters/sor_kernel.hpp"
+#include "kernels/sor/sor_kernel.hpp"
 
 namespace pcb {
 namespace {
@@ -37,12 +37,10 @@ struct SorOpen3d final : CloudStage {
 
     Cloud apply(const Cloud& input, Context& ctx) const override {
         sor::check_input("sor_open3d", input, k);
-        std::vector<size_t> source;  // Open3D point -> input index
+        const std::vector<size_t> source = finite_indices(input);  // Open3D point -> input index
         open3d::geometry::PointCloud pc;
-        pc.points_.reserve(input.size());
-        for (size_t i = 0; i < input.size(); ++i)
-            if (input.points[i].allFinite())
-                source.push_back(i), pc.points_.push_back(input.points[i].cast<double>());
+        pc.points_.reserve(source.size());
+        for (size_t i : source) pc.points_.push_back(input.points[i].cast<double>());
         std::vector<size_t> kept;
         {
             OmpThreadsScope threads(ctx.threads);

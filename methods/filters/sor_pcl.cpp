@@ -6,7 +6,7 @@
 
 #include "core/convert_pcl.hpp"
 #include "core/registry.hpp"
-#include "methods/filters/sor_kernel.hpp"
+#include "kernels/sor/sor_kernel.hpp"
 
 namespace pcb {
 namespace {

@@ -42,7 +42,7 @@ void check_cell_count(const Cloud& input, double radius_m) {
 struct UniformSamplePcl final : CloudStage {
     double radius_m;
     explicit UniformSamplePcl(const Params& p) : radius_m(p.real("radius_m")) {
-        if (!(radius_m > 0.0) || !std::isfinite(radius_m) || static_cast<float>(radius_m) <= 0.f)
+        if (static_cast<float>(radius_m) <= 0.f)  // > 0 as a double (schema), 0 as a float
             throw Error("uniform_sample_pcl: radius_m must be positive, got " +
                         std::to_string(radius_m));
     }

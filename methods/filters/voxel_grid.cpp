@@ -261,10 +261,9 @@ struct VoxelGrid final : CloudStage {
     int64_t min_points;
     explicit VoxelGrid(const Params& p)
         : leaf_m(p.real("leaf_m")), min_points(p.integer("min_points")) {
-        if (!(leaf_m > 0.0) || !std::isfinite(leaf_m) || static_cast<float>(leaf_m) <= 0.f)
+        if (static_cast<float>(leaf_m) <= 0.f)  // > 0 as a double (schema), 0 as a float
             throw Error("voxel_grid: leaf_m must be a positive float, got " +
                         std::to_string(leaf_m));
-        if (min_points < 0) throw Error("voxel_grid: min_points must be >= 0");
     }
 
     Cloud apply(const Cloud& input, Context& ctx) const override {

@@ -50,11 +50,7 @@ Cloud downsample(const Cloud& in, double leaf_m) {
 
 struct VoxelGridOpen3d final : CloudStage {
     double leaf_m;
-    explicit VoxelGridOpen3d(const Params& p) : leaf_m(p.real("leaf_m")) {
-        if (!(leaf_m > 0.0) || !std::isfinite(leaf_m))
-            throw Error("voxel_grid_open3d: leaf_m must be positive, got " +
-                        std::to_string(leaf_m));
-    }
+    explicit VoxelGridOpen3d(const Params& p) : leaf_m(p.real("leaf_m")) {}
 
     Cloud apply(const Cloud& input, Context&) const override {
         if (input.empty()) throw Error("voxel_grid_open3d: empty input cloud");

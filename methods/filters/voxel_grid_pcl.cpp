@@ -58,11 +58,7 @@ struct VoxelGridPcl final : CloudStage {
     double leaf_m;
     int64_t min_points;
     explicit VoxelGridPcl(const Params& p)
-        : leaf_m(p.real("leaf_m")), min_points(p.integer("min_points")) {
-        if (!(leaf_m > 0.0) || !std::isfinite(leaf_m))
-            throw Error("voxel_grid_pcl: leaf_m must be positive, got " + std::to_string(leaf_m));
-        if (min_points < 0) throw Error("voxel_grid_pcl: min_points must be >= 0");
-    }
+        : leaf_m(p.real("leaf_m")), min_points(p.integer("min_points")) {}
 
     Cloud apply(const Cloud& input, Context&) const override {
         if (input.empty()) throw Error("voxel_grid_pcl: empty input cloud");

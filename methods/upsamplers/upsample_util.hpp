@@ -12,7 +12,6 @@
 #include "core/params.hpp"
 #include "core/stage.hpp"
 #include "core/types.hpp"
-#include "methods/filters/filter_util.hpp"  // finite_points
 
 namespace pcb {
 

@@ -8,7 +8,7 @@
 #include <thread>
 
 #include "core/error.hpp"
-#include "methods/registration/ransac.hpp"
+#include "kernels/ransac/ransac.hpp"
 
 namespace pcb::ransac {
 namespace {

@@ -10,10 +10,10 @@
 
 #include "core/error.hpp"
 #include "core/random.hpp"
-#include "methods/filters/gng.hpp"
-#include "methods/filters/gng_grid.hpp"
-#include "methods/filters/gng_heap.hpp"
-#include "methods/filters/gng_links.hpp"
+#include "kernels/gng/gng.hpp"
+#include "kernels/gng/gng_grid.hpp"
+#include "kernels/gng/gng_heap.hpp"
+#include "kernels/gng/gng_links.hpp"
 
 namespace pcb {
 

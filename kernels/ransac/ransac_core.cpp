@@ -8,7 +8,7 @@
 #include <random>
 
 #include "core/random.hpp"
-#include "methods/registration/ransac.hpp"
+#include "kernels/ransac/ransac.hpp"
 
 namespace pcb::ransac {
 namespace {

@@ -6,7 +6,7 @@
 // nearer). The queries that fail the test (sparse regions, outliers), and those of cells whose
 // block holds far too many points (a box stretched by a stray point), go to a nanoflann k-d tree
 // built only when needed, its pruning bound widened against float rounding: exact as well.
-#include "methods/filters/sor_kernel.hpp"
+#include "kernels/sor/sor_kernel.hpp"
 
 #include <algorithm>
 #include <array>

@@ -1,4 +1,4 @@
-#include "methods/keypoints/keypoint_util.hpp"
+#include "methods/detectors/keypoint_util.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -12,16 +12,21 @@ FinitePart finite_part(const Cloud& input, const std::string& method) {
     if (input.empty()) throw Error(method + ": empty input cloud");
     input.check(method);
     FinitePart part;
-    part.cloud.points.reserve(input.size());
-    for (size_t i = 0; i < input.size(); ++i) {
-        if (!input.points[i].allFinite()) continue;
-        part.cloud.points.push_back(input.points[i]);
-        if (input.has_normals()) part.cloud.normals.push_back(input.normals[i]);
-        part.source.push_back(static_cast<int64_t>(i));
-    }
+    std::vector<size_t> index;
+    part.cloud = finite_points(input, &index);
+    part.cloud.colors.clear();  // detectors see positions and normals
+    part.cloud.intensity.clear();
+    part.source.assign(index.begin(), index.end());
     if (part.cloud.empty()) throw Error(method + ": the cloud has no finite point");
     return part;
 }
+
+IssParams::IssParams(const Params& p)
+    : salient_radius_m(p.real("salient_radius_m")),
+      non_max_radius_m(p.real("non_max_radius_m")),
+      gamma_21(p.real("gamma_21")),
+      gamma_32(p.real("gamma_32")),
+      min_neighbors(p.integer("min_neighbors")) {}
 
 Keypoints keypoints_at(const Cloud& input, const std::vector<int64_t>& indices,
                        const std::vector<float>& response) {
@@ -38,11 +43,6 @@ Keypoints keypoints_at(const Cloud& input, const std::vector<int64_t>& indices,
         out.response.push_back(r);
     }
     return out;
-}
-
-void require_positive(const std::string& method, const std::string& name, double v) {
-    if (!(v > 0.0) || !std::isfinite(v))
-        throw Error(method + ": " + name + " must be > 0 (got " + std::to_string(v) + ")");
 }
 
 }  // namespace pcb::keypoints

@@ -34,7 +34,7 @@
 
 #include "core/error.hpp"
 #include "core/registry.hpp"
-#include "methods/registration/ransac.hpp"
+#include "kernels/ransac/ransac.hpp"
 
 namespace pcb {
 namespace {
@@ -76,10 +76,12 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr to_xyz(const std::vector<Vec3f>& points) {
     return out;
 }
 
+// The parameters, every member set by RansacPclPrerejective's constructor (the schema holds the
+// defaults).
 struct Config {
-    int max_iterations = 10000;
-    double inlier_threshold_m = 1.0, similarity_threshold = 0.9, inlier_fraction = 0.25;
-    int correspondence_randomness = 1;
+    int max_iterations;
+    double inlier_threshold_m, similarity_threshold, inlier_fraction;
+    int correspondence_randomness;
 };
 
 // Returns {converged, T}.

@@ -8,16 +8,14 @@
 #include "core/error.hpp"
 #include "core/random.hpp"
 #include "core/registry.hpp"
-#include "methods/keypoints/keypoint_util.hpp"
+#include "methods/detectors/keypoint_util.hpp"
 
 namespace pcb {
 namespace {
 
 struct RandomKeypoints final : Detector {
     int64_t count;
-    explicit RandomKeypoints(const Params& p) : count(p.integer("count")) {
-        if (count < 0) throw Error("random: count must be >= 0");
-    }
+    explicit RandomKeypoints(const Params& p) : count(p.integer("count")) {}
 
     Keypoints detect(const Cloud& input, Context& ctx) const override {
         const keypoints::FinitePart part = keypoints::finite_part(input, "random");

@@ -21,32 +21,46 @@
 #include <pcl/keypoints/harris_3d.h>
 
 #include <algorithm>
-#include <map>
+#include <cmath>
 #include <numeric>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "core/convert_pcl.hpp"
 #include "core/error.hpp"
 #include "core/registry.hpp"
 #include "methods/common/normals.hpp"
-#include "methods/keypoints/keypoint_util.hpp"
+#include "methods/detectors/keypoint_util.hpp"
 
 namespace pcb {
 namespace {
 
 using Harris = pcl::HarrisKeypoint3D<pcl::PointXYZ, pcl::PointXYZI, pcl::Normal>;
 
-Harris::ResponseMethod method_of(const std::string& name) {
-    static const std::map<std::string, Harris::ResponseMethod> methods = {
+// The response names, in the order the schema lists them, and PCL's method for each.
+const std::vector<std::pair<std::string, Harris::ResponseMethod>>& responses() {
+    static const std::vector<std::pair<std::string, Harris::ResponseMethod>> r = {
         {"harris", Harris::HARRIS},
         {"noble", Harris::NOBLE},
         {"lowe", Harris::LOWE},
         {"tomasi", Harris::TOMASI},
         {"curvature", Harris::CURVATURE}};
-    const auto it = methods.find(name);
-    if (it == methods.end())
-        throw Error("harris3d: response must be one of harris|noble|lowe|tomasi|curvature, got '" +
-                    name + "'");
-    return it->second;
+    return r;
+}
+
+// The schema's choices: exactly the names responses() maps.
+std::vector<std::string> response_names() {
+    std::vector<std::string> names;
+    for (const auto& r : responses()) names.push_back(r.first);
+    return names;
+}
+
+Harris::ResponseMethod method_of(const std::string& name) {
+    for (const auto& r : responses())
+        if (r.first == name) return r.second;
+    // Unreachable through the schema (one_of(response_names())): an internal invariant.
+    throw Error("harris3d: internal error: response '" + name + "' has no PCL method");
 }
 
 // PCL normals (with curvature when asked for) for the finite part of the cloud.
@@ -85,9 +99,6 @@ struct Harris3d final : Detector {
           threshold(p.real("threshold")),
           non_max_suppression(p.boolean("non_max_suppression")),
           refine(p.boolean("refine")) {
-        keypoints::require_positive("harris3d", "radius_m", radius_m);
-        keypoints::require_positive("harris3d", "normal_radius_m", normal_radius_m);
-        if (!std::isfinite(threshold)) throw Error("harris3d: threshold must be finite");
         if (refine && !non_max_suppression)
             throw Error("harris3d: refine needs non_max_suppression (PCL refines only then)");
     }
@@ -128,7 +139,7 @@ struct Harris3d final : Detector {
 PCB_REGISTER_DETECTOR(
     "harris3d", Harris3d, 1,
     "PCL HarrisKeypoint3D on the covariance of the normals within radius_m",
-    param("response", "harris", one_of({"harris", "noble", "lowe", "tomasi", "curvature"}),
+    param("response", "harris", one_of(response_names()),
           "response function (PCL's HARRIS, NOBLE, LOWE, TOMASI, CURVATURE)"),
     param("radius_m", 0.1, positive(),
           "neighbourhood of the normal covariance and of the "

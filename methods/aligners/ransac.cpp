@@ -6,7 +6,7 @@
 // ignored except as the answer when RANSAC finds nothing (converged = false: fewer than 3 matches
 // or no hypothesis with 3 inliers). Deterministic by ctx.seed; ctx.threads only splits the
 // matching rows, which does not change the matches.
-#include "methods/registration/ransac.hpp"
+#include "kernels/ransac/ransac.hpp"
 
 #include <string>
 
@@ -44,21 +44,27 @@ struct Ransac final : Aligner {
     }
 };
 
+// The defaults are the library's (kernels/ransac/ransac.hpp), written once there.
+const ransac::Options kOptions;
+const ransac::MatchOptions kMatch;
+
 PCB_REGISTER_ALIGNER(
     "ransac", Ransac, 1,
     "3DFeat-Net/USIP RANSAC: 1-NN feature matches, 3-point samples, SVD fit, adaptive stop, "
     "refit on inliers",
-    param("inlier_threshold_m", 1.0, positive(),
+    param("inlier_threshold_m", kOptions.inlier_threshold_m, positive(),
           "inlier iff ||x_t - T x_s|| < this; 1.0 m is the protocol's value for KITTI/Oxford, "
           "set it to the dataset's scale",
           "m"),
-    param("confidence", 0.99, in_open_closed(0.0, 1.0),
+    param("confidence", kOptions.confidence, in_open_closed(0.0, 1.0),
           "p of the adaptive stop N = log(1 - p) / log(1 - w^3); 1 = run max_iterations "
           "unless every match is an inlier"),
-    param("min_iterations", 10, at_least(1), "trials run at least", "trials"),
-    param("max_iterations", 10000, at_least(1), "trials run at most", "trials"),
-    param("mutual", false, "keep a match only when it is also the target's 1-NN"),
-    param("ratio", 0.0, in_range(0.0, 1.0),
+    param("min_iterations", static_cast<int>(kOptions.min_iterations), at_least(1),
+          "trials run at least", "trials"),
+    param("max_iterations", static_cast<int>(kOptions.max_iterations), at_least(1),
+          "trials run at most", "trials"),
+    param("mutual", kMatch.mutual, "keep a match only when it is also the target's 1-NN"),
+    param("ratio", kMatch.ratio, in_range(0.0, 1.0),
           "Lowe's ratio test: keep when d1 < ratio * d2 (Euclidean); 0 = off"));
 
 }  // namespace

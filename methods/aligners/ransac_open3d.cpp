@@ -26,7 +26,7 @@
 
 #include "core/omp_scope.hpp"
 #include "core/registry.hpp"
-#include "methods/registration/ransac.hpp"
+#include "kernels/ransac/ransac.hpp"
 
 namespace pcb {
 namespace {
@@ -94,18 +94,24 @@ struct RansacOpen3d final : Aligner {
     }
 };
 
+// The defaults are those of the `ransac` peer (kernels/ransac/ransac.hpp), written once there.
+const ransac::Options kOptions;
+const ransac::MatchOptions kMatch;
+
 PCB_REGISTER_ALIGNER(
     "ransac_open3d", RansacOpen3d, 1,
     "Open3D RegistrationRANSACBasedOnCorrespondence on the 1-NN feature matches (peer of ransac)",
-    param("inlier_threshold_m", 1.0, positive(),
+    param("inlier_threshold_m", kOptions.inlier_threshold_m, positive(),
           "Open3D max_correspondence_distance; also the inlier test of the reported count", "m"),
-    param("confidence", 0.99, in_open_closed(0.0, 1.0), "Open3D RANSACConvergenceCriteria"),
-    param("max_iterations", 10000, in_range(1, 2147483647), "trials at most", "trials"),
+    param("confidence", kOptions.confidence, in_open_closed(0.0, 1.0),
+          "Open3D RANSACConvergenceCriteria"),
+    param("max_iterations", static_cast<int>(kOptions.max_iterations), in_range(1, 2147483647),
+          "trials at most", "trials"),
     param("edge_length_ratio", 0.9, in_range(0.0, 1.0),
           "CorrespondenceCheckerBasedOnEdgeLength: a sample's matching edges must agree within "
           "this ratio (0 = no edge check); the distance checker (inlier_threshold_m) is always on"),
-    param("mutual", false, "keep a match only when it is also the target's 1-NN"),
-    param("ratio", 0.0, in_range(0.0, 1.0),
+    param("mutual", kMatch.mutual, "keep a match only when it is also the target's 1-NN"),
+    param("ratio", kMatch.ratio, in_range(0.0, 1.0),
           "Lowe's ratio test: keep when d1 < ratio * d2 (Euclidean); 0 = off"));
 
 }  // namespace

@@ -1,5 +1,5 @@
 // Uniform grid for GNG's two nearest neurons; see gng_grid.hpp for the exactness argument.
-#include "methods/filters/gng_grid.hpp"
+#include "kernels/gng/gng_grid.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -8,7 +8,7 @@
 #include <emmintrin.h>
 #endif
 
-#include "methods/filters/gng.hpp"
+#include "kernels/gng/gng.hpp"
 
 namespace pcb::gng_detail {
 namespace {

@@ -20,7 +20,7 @@
 #include "core/convert_pcl.hpp"
 #include "core/error.hpp"
 #include "core/registry.hpp"
-#include "methods/keypoints/keypoint_util.hpp"
+#include "methods/detectors/keypoint_util.hpp"
 
 namespace pcb {
 namespace {
@@ -63,22 +63,8 @@ protected:
     }
 };
 
-struct Iss final : Detector {
-    double salient_radius_m, non_max_radius_m, gamma_21, gamma_32;
-    int64_t min_neighbors;
-
-    explicit Iss(const Params& p)
-        : salient_radius_m(p.real("salient_radius_m")),
-          non_max_radius_m(p.real("non_max_radius_m")),
-          gamma_21(p.real("gamma_21")),
-          gamma_32(p.real("gamma_32")),
-          min_neighbors(p.integer("min_neighbors")) {
-        keypoints::require_positive("iss", "salient_radius_m", salient_radius_m);
-        keypoints::require_positive("iss", "non_max_radius_m", non_max_radius_m);
-        keypoints::require_positive("iss", "gamma_21", gamma_21);
-        keypoints::require_positive("iss", "gamma_32", gamma_32);
-        if (min_neighbors < 1) throw Error("iss: min_neighbors must be >= 1");
-    }
+struct Iss final : Detector, keypoints::IssParams {
+    explicit Iss(const Params& p) : IssParams(p) {}
 
     Keypoints detect(const Cloud& input, Context&) const override {
         const keypoints::FinitePart part = keypoints::finite_part(input, "iss");

@@ -23,7 +23,7 @@
 
 #include "core/error.hpp"
 #include "core/registry.hpp"
-#include "methods/keypoints/keypoint_util.hpp"
+#include "methods/detectors/keypoint_util.hpp"
 
 namespace pcb {
 namespace {
@@ -65,12 +65,7 @@ struct Sift3d final : Detector {
           min_contrast_m(p.real("min_contrast_m")),
           octaves(p.integer("octaves")),
           scales_per_octave(p.integer("scales_per_octave")),
-          snap_to_input(p.boolean("snap_to_input")) {
-        keypoints::require_positive("sift3d", "min_scale_m", min_scale_m);
-        if (!(min_contrast_m >= 0.0)) throw Error("sift3d: min_contrast_m must be >= 0");
-        if (octaves < 1 || scales_per_octave < 1)
-            throw Error("sift3d: octaves and scales_per_octave must be >= 1");
-    }
+          snap_to_input(p.boolean("snap_to_input")) {}
 
     // Keypoints of one octave with their |DoG| (PCL positions), appended to `out`. `cloud` is
     // `previous` voxelised at `base`, as PCL voxelises it internally (VoxelGrid is deterministic).

@@ -26,7 +26,7 @@
 #include <vector>
 
 #include "core/types.hpp"
-#include "methods/filters/gng_cells.hpp"
+#include "kernels/gng/gng_cells.hpp"
 
 namespace pcb::gng_detail {
 

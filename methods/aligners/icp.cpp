@@ -26,12 +26,9 @@ namespace {
 
 // Positions and normals (when the cloud has them) of the finite points.
 Cloud finite_only(const Cloud& c) {
-    Cloud like;
-    like.points = c.points;
-    like.normals = c.normals;
-    Cloud out = like.empty_like(c.size());
-    for (size_t i = 0; i < c.size(); ++i)
-        if (c.points[i].allFinite()) out.push_from(like, i);
+    Cloud out = finite_points(c);
+    out.colors.clear();
+    out.intensity.clear();
     return out;
 }
 

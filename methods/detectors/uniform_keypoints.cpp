@@ -12,7 +12,7 @@
 
 #include "core/error.hpp"
 #include "core/registry.hpp"
-#include "methods/keypoints/keypoint_util.hpp"
+#include "methods/detectors/keypoint_util.hpp"
 
 namespace pcb {
 namespace {
@@ -38,9 +38,7 @@ Cell cell_of(const Vec3f& p, double leaf_m) {
 
 struct UniformKeypoints final : Detector {
     double leaf_m;
-    explicit UniformKeypoints(const Params& p) : leaf_m(p.real("leaf_m")) {
-        keypoints::require_positive("uniform", "leaf_m", leaf_m);
-    }
+    explicit UniformKeypoints(const Params& p) : leaf_m(p.real("leaf_m")) {}
 
     Keypoints detect(const Cloud& input, Context&) const override {
         const keypoints::FinitePart part = keypoints::finite_part(input, "uniform");

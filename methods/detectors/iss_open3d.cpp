@@ -27,7 +27,7 @@
 #include "core/error.hpp"
 #include "core/omp_scope.hpp"
 #include "core/registry.hpp"
-#include "methods/keypoints/keypoint_util.hpp"
+#include "methods/detectors/keypoint_util.hpp"
 
 namespace pcb {
 namespace {
@@ -54,23 +54,8 @@ double saliency(const open3d::geometry::PointCloud& pc, const open3d::geometry::
         .eigenvalues()[0];
 }
 
-struct IssOpen3d final : Detector {
-    double salient_radius_m, non_max_radius_m, gamma_21, gamma_32;
-    int64_t min_neighbors;
-
-    explicit IssOpen3d(const Params& p)
-        : salient_radius_m(p.real("salient_radius_m")),
-          non_max_radius_m(p.real("non_max_radius_m")),
-          gamma_21(p.real("gamma_21")),
-          gamma_32(p.real("gamma_32")),
-          min_neighbors(p.integer("min_neighbors")) {
-        if (!(salient_radius_m >= 0.0) || !(non_max_radius_m >= 0.0) ||
-            !std::isfinite(salient_radius_m) || !std::isfinite(non_max_radius_m))
-            throw Error("iss_open3d: salient_radius_m and non_max_radius_m must be >= 0");
-        keypoints::require_positive("iss_open3d", "gamma_21", gamma_21);
-        keypoints::require_positive("iss_open3d", "gamma_32", gamma_32);
-        if (min_neighbors < 1) throw Error("iss_open3d: min_neighbors must be >= 1");
-    }
+struct IssOpen3d final : Detector, keypoints::IssParams {
+    explicit IssOpen3d(const Params& p) : IssParams(p) {}
 
     Keypoints detect(const Cloud& input, Context&) const override {
         const keypoints::FinitePart part = keypoints::finite_part(input, "iss_open3d");

@@ -1,4 +1,4 @@
-// Helpers shared by the keypoint detectors (methods/keypoints/*.cpp): input checks, the finite
+// Helpers shared by the keypoint detectors (methods/detectors/*.cpp): input checks, the finite
 // part of a cloud with its map back to input indices, and assembling Keypoints from indices.
 #pragma once
 
@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "core/params.hpp"
 #include "core/types.hpp"
 
 namespace pcb::keypoints {
@@ -20,12 +21,17 @@ struct FinitePart {
 /// Throws pcb::Error "<method>: empty input cloud" or "<method>: the cloud has no finite point".
 FinitePart finite_part(const Cloud& input, const std::string& method);
 
+/// The parameters of `iss` and its peer `iss_open3d` (their schemas differ only in whether a
+/// radius may be 0, Open3D's "from the model resolution").
+struct IssParams {
+    double salient_radius_m, non_max_radius_m, gamma_21, gamma_32;
+    int64_t min_neighbors;
+    explicit IssParams(const Params& p);
+};
+
 /// Keypoints at input points `indices` (into `input`) with `response`, sorted by index; an
 /// index given twice keeps its largest response.
 Keypoints keypoints_at(const Cloud& input, const std::vector<int64_t>& indices,
                        const std::vector<float>& response);
-
-/// Throws pcb::Error "<method>: <name> must be > 0 (got v)" unless v > 0 and finite.
-void require_positive(const std::string& method, const std::string& name, double v);
 
 }  // namespace pcb::keypoints

@@ -1,0 +1,158 @@
+// Identity (harness/identity.hpp): dataset keys, run ids, data/stage/aligner seeds, stage-cache
+// keys, shards and view pairs, each against an independent reference: the documented canonical
+// JSON written out by hand, values computed with Python's hashlib (golden), hand arithmetic and
+// brute force.
+#include <gtest/gtest.h>
+
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "core/error.hpp"
+#include "core/hash.hpp"
+#include "core/registry.hpp"
+#include "harness/identity.hpp"
+
+namespace pcb {
+namespace {
+
+using Pairs = std::vector<std::pair<size_t, size_t>>;
+
+Params resolved(const std::string& method, const json& given) {
+    return resolve_params(Registry::get().method(method)->params, given, method);
+}
+
+StageConfig stage(const std::string& name, const std::string& method, const json& given) {
+    StageConfig s;
+    s.stage = name, s.method = method, s.info = Registry::get().method(method);
+    s.params = resolved(method, given);
+    return s;
+}
+
+Params mesh_sample_params() {
+    return resolve_params(Registry::get().dataset("mesh_sample")->params,
+                          json{{"mesh", "bunny00"}, {"points", 200}, {"gt_points", 200}},
+                          "mesh_sample");
+}
+
+TEST(Identity, DatasetKeysAreTheDocumentedCanonicalJson) {
+    const Params p = mesh_sample_params();
+    EXPECT_EQ(dataset_key("mesh_sample", 1, p, "bunny00"),
+              R"({"generator":"mesh_sample","item":"bunny00","params":{"gt_points":200,)"
+              R"("mesh":"bunny00","noise_sigma":0.0,"normalize":false,"points":200},"version":1})");
+    EXPECT_EQ(dataset_pair_key("mesh_sample", 2, p, "a", "b"),
+              R"({"generator":"mesh_sample","pair":["a","b"],"params":{"gt_points":200,)"
+              R"("mesh":"bunny00","noise_sigma":0.0,"normalize":false,"points":200},"version":2})");
+}
+
+// Golden: sha256 of the canonical JSON below, computed with Python's hashlib (json.dumps with
+// sort_keys and no spaces gives the same bytes as nlohmann's dump of a sorted json).
+TEST(Identity, RunIdIsTheSha256OfTheCanonicalJson) {
+    const std::string key = dataset_key("mesh_sample", 1, mesh_sample_params(), "bunny00");
+    const std::vector<StageConfig> stages = {stage("filter", "voxel_grid_pcl", {{"leaf_m", 0.05}})};
+    MetricSpec cd{"chamfer_l1_avg", Registry::get().metric("chamfer_l1_avg"),
+                  resolve_params({}, json::object(), "chamfer_l1_avg")};
+    ASSERT_EQ(stages[0].info->version, 1);
+    ASSERT_EQ(cd.info->version, 1);
+    const std::string canon =
+        R"({"dataset":{"generator":"mesh_sample","item":"bunny00","params":{"gt_points":200,)"
+        R"("mesh":"bunny00","noise_sigma":0.0,"normalize":false,"points":200},"version":1},)"
+        R"("metrics":[{"metric":"chamfer_l1_avg","params":{},"version":1}],"seed":7,)"
+        R"("stages":[{"method":"voxel_grid_pcl","params":{"leaf_m":0.05,"min_points":0},)"
+        R"("stage":"filter","version":1}]})";
+    EXPECT_EQ(run_id(key, 7, stages, {cd}), sha256_hex(canon).substr(0, 16));
+    EXPECT_EQ(run_id(key, 7, stages, {cd}), "c1131ee33bd8c5c0");
+    // Another seed, stage parameter or metric list names another run.
+    EXPECT_NE(run_id(key, 8, stages, {cd}), run_id(key, 7, stages, {cd}));
+    EXPECT_NE(run_id(key, 7, {stage("filter", "voxel_grid_pcl", {{"leaf_m", 0.06}})}, {cd}),
+              run_id(key, 7, stages, {cd}));
+    EXPECT_NE(run_id(key, 7, stages, {}), run_id(key, 7, stages, {cd}));
+    // Labels and pointers are not part of it.
+    std::vector<StageConfig> labelled = stages;
+    labelled[0].label = "voxel 5 cm", labelled[0].pointer = "/stages/filter/3";
+    EXPECT_EQ(run_id(key, 7, labelled, {cd}), run_id(key, 7, stages, {cd}));
+}
+
+// Golden: splitmix64(7 ^ first 64 bits of sha256("abc")), computed with Python's hashlib.
+TEST(Identity, SeedsAreDerivedFromTheManifestSeedAndTheKey) {
+    EXPECT_EQ(hash64("abc"), 0xba7816bf8f01cfeaULL);  // FIPS 180-4 "abc" digest, first 8 bytes
+    EXPECT_EQ(data_seed(7, "abc"), 905568999254573964ULL);
+    EXPECT_EQ(run_seed(7, "abc"), 905568999254573964ULL);
+    pcb::Run intrinsic;  // one item holding two views: B's seed comes from A's
+    intrinsic.data_seed = 7;
+    EXPECT_EQ(view_b_seed(intrinsic), 9154286387881285410ULL);  // splitmix64(7 ^ hash64("/b"))
+    pcb::Run pair = intrinsic;  // a pair of views of a sequence: B's own seed
+    pair.dataset.view_a = "v0", pair.dataset.view_b = "v1";
+    pair.data_seed_b = 99;
+    EXPECT_EQ(view_b_seed(pair), 99u);
+}
+
+TEST(Identity, StageSeedsDependOnTheChainUpToTheStageOnly) {
+    const auto gng = stage("pre", "voxel_grid_pcl", {{"leaf_m", 0.05}});
+    const std::vector<StageConfig> a = {gng, stage("kp", "random", {{"count", 10}})};
+    const std::vector<StageConfig> b = {gng, stage("kp", "uniform", {{"leaf_m", 0.1}})};
+    EXPECT_EQ(chain_key(a, 1), stage_chain_entry(gng));
+    EXPECT_EQ(chain_key(a, 2), stage_chain_entry(a[0]) + stage_chain_entry(a[1]));
+    EXPECT_EQ(chain_key(a, 1), chain_key(b, 1));
+    EXPECT_EQ(stage_seed(5, chain_key(a, 1)), stage_seed(5, chain_key(b, 1)));
+    EXPECT_NE(stage_seed(5, chain_key(a, 2)), stage_seed(5, chain_key(b, 2)));
+    EXPECT_NE(stage_seed(5, chain_key(a, 1)), stage_seed(6, chain_key(a, 1)));
+    // The documented derivations, spelled out.
+    const std::string chain = chain_key(a, 2);
+    EXPECT_EQ(stage_seed(5, chain), splitmix64(5 ^ hash64(chain)));
+    EXPECT_EQ(fixed_count_seed(5, chain), splitmix64(5 ^ hash64(chain + "/fixed")));
+    EXPECT_EQ(aligner_seed(5, 9, chain), splitmix64(5 ^ hash64(chain + "/pair/9")));
+    EXPECT_NE(aligner_seed(5, 9, chain), aligner_seed(5, 10, chain));
+}
+
+TEST(Identity, StageCacheKeysCoverCloudStagesAndDetectorsOfBothViews) {
+    pcb::Run r;
+    r.data_seed = 3;
+    r.dataset.view_a = "v0", r.dataset.view_b = "v1";
+    r.data_seed_b = 4;
+    r.stages = {stage("pre", "voxel_grid_pcl", {{"leaf_m", 0.05}}),
+                stage("kp", "random", {{"count", 10}}), stage("d", "fpfh", json::object()),
+                stage("reg", "ransac", json::object())};
+    const std::string c1 = chain_key(r.stages, 1), c2 = chain_key(r.stages, 2);
+    EXPECT_EQ(stage_cache_keys(r),
+              (std::vector<std::string>{"3|" + c1, "4|" + c1, "3|" + c2, "4|" + c2}));
+    EXPECT_EQ(stage_cache_key(3, c1), "3|" + c1);
+}
+
+TEST(Identity, ShardsSplitByTheFirstEightHexDigits) {
+    EXPECT_EQ(shard_of("0000000a00000000", 3), 10 % 3);
+    EXPECT_EQ(shard_of("ffffffff12345678", 7), static_cast<int>(4294967295ULL % 7));
+    EXPECT_EQ(shard_of("00000000ffffffff", 5), 0);  // digits past the eighth do not count
+    EXPECT_EQ(shard_of("deadbeef00000000", 1), 0);
+}
+
+TEST(Identity, ViewPairsByGap) {
+    PairRule gap;
+    gap.gap = 2;
+    EXPECT_EQ(view_pairs(gap, 5, {}), (Pairs{{0, 2}, {1, 3}, {2, 4}}));
+    EXPECT_TRUE(view_pairs(gap, 2, {}).empty());
+}
+
+TEST(Identity, ViewPairsByDistanceMatchBruteForceAndLimitSpreadsEvenly) {
+    std::vector<Vec3d> at;
+    for (int i = 0; i < 12; ++i) at.emplace_back(1.5 * i, (i % 3) * 0.5, 0.0);
+    PairRule near;
+    near.max_distance_m = 4.0;
+    near.min_distance_m = 1.0;
+    Pairs brute;
+    for (size_t i = 0; i < at.size(); ++i)
+        for (size_t j = i + 1; j < at.size(); ++j) {
+            const double d = (at[i] - at[j]).norm();
+            if (d >= 1.0 && d < 4.0) brute.emplace_back(i, j);
+        }
+    ASSERT_GT(brute.size(), 10u);
+    EXPECT_EQ(view_pairs(near, at.size(), at), brute);
+    near.limit = 4;  // pairs k * n / 4 for k = 0..3
+    const size_t n = brute.size();
+    EXPECT_EQ(view_pairs(near, at.size(), at),
+              (Pairs{brute[0], brute[n / 4], brute[2 * n / 4], brute[3 * n / 4]}));
+    EXPECT_THROW(view_pairs(near, at.size() + 1, at), Error);  // a position for every view
+}
+
+}  // namespace
+}  // namespace pcb
