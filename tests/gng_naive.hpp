@@ -18,6 +18,30 @@
 
 namespace pcb::test {
 
+// The twin's own arithmetic, written from the formulas of kernels/gng/gng.hpp (not calling
+// its helpers), in the same float operation order so that a bit-for-bit comparison is possible.
+namespace naive {
+inline float sq_dist(const Vec3f& a, const Vec3f& b) {
+    const float dx = a.x() - b.x(), dy = a.y() - b.y(), dz = a.z() - b.z();
+    return dx * dx + dy * dy + dz * dz;
+}
+inline Vec3f move_toward(const Vec3f& w, const Vec3f& x, float eps) {  // w + eps (x - w)
+    return Vec3f(w.x() + eps * (x.x() - w.x()), w.y() + eps * (x.y() - w.y()),
+                 w.z() + eps * (x.z() - w.z()));
+}
+inline Vec3f midpoint(const Vec3f& a, const Vec3f& b) {  // (a + b) / 2
+    return Vec3f((a.x() + b.x()) * 0.5f, (a.y() + b.y()) * 0.5f, (a.z() + b.z()) * 0.5f);
+}
+constexpr double kRescaleAbove = 18446744073709551616.0;  // 2^64
+constexpr double kRescaleBy = 1.0 / 18446744073709551616.0;
+// max_signals, or 4 * neurons * lambda when 0 (gng.hpp GngConfig::signal_limit's rule).
+inline uint64_t signal_limit(const GngConfig& c) {
+    return c.max_signals > 0
+               ? static_cast<uint64_t>(c.max_signals)
+               : 4 * static_cast<uint64_t>(c.neurons) * static_cast<uint64_t>(c.lambda);
+}
+}  // namespace naive
+
 class NaiveGng {
 public:
     NaiveGng(const std::vector<Vec3f>& input, const GngConfig& cfg, uint64_t seed, bool lazy)
@@ -30,10 +54,10 @@ public:
     static std::pair<uint32_t, uint32_t> nearest_two(const std::vector<Vec3f>& pos,
                                                      const Vec3f& x) {
         uint32_t a = 0, b = 1;
-        float da = gng_detail::sq_dist(x, pos[0]), db = gng_detail::sq_dist(x, pos[1]);
+        float da = naive::sq_dist(x, pos[0]), db = naive::sq_dist(x, pos[1]);
         if (db < da) std::swap(a, b), std::swap(da, db);
         for (uint32_t i = 2; i < pos.size(); ++i) {  // i > a, b: a tie never moves i up
-            const float d = gng_detail::sq_dist(x, pos[i]);
+            const float d = naive::sq_dist(x, pos[i]);
             if (d < da) {
                 b = a, db = da, a = i, da = d;
             } else if (d < db) {
@@ -56,12 +80,12 @@ public:
         const Vec3f& x = input_[s.input_index];
         std::tie(s.winner, s.second) = nearest_two(pos_, x);
         const uint32_t s1 = s.winner, s2 = s.second;
-        s.winner_sq_dist = gng_detail::sq_dist(x, pos_[s1]);
+        s.winner_sq_dist = naive::sq_dist(x, pos_[s1]);
         e_[s1] += static_cast<double>(s.winner_sq_dist) * scale_;
-        pos_[s1] = gng_detail::move_toward(pos_[s1], x, static_cast<float>(cfg_.eps_b));
+        pos_[s1] = naive::move_toward(pos_[s1], x, static_cast<float>(cfg_.eps_b));
         for (auto& [n, age] : adj_[s1]) {
             ++age, ++adj_[n][s1];
-            pos_[n] = gng_detail::move_toward(pos_[n], x, static_cast<float>(cfg_.eps_n));
+            pos_[n] = naive::move_toward(pos_[n], x, static_cast<float>(cfg_.eps_n));
         }
         adj_[s1][s2] = 0, adj_[s2][s1] = 0;
         s.removed = prune(s1);
@@ -70,7 +94,7 @@ public:
             if (size() >= static_cast<size_t>(cfg_.neurons)) done_ = true;
         }
         decay();
-        if (t_ >= cfg_.signal_limit()) done_ = true;
+        if (t_ >= naive::signal_limit(cfg_)) done_ = true;
         return s;
     }
 
@@ -141,7 +165,7 @@ private:
         const uint32_t f = argmax(e_, nbs);
         e_[q] *= cfg_.alpha, e_[f] *= cfg_.alpha;
         const auto r = static_cast<uint32_t>(size());
-        add_neuron(gng_detail::midpoint(pos_[q], pos_[f]), e_[q]);
+        add_neuron(naive::midpoint(pos_[q], pos_[f]), e_[q]);
         adj_[q].erase(f), adj_[f].erase(q);
         adj_[q][r] = adj_[r][q] = adj_[r][f] = adj_[f][r] = 0;
         return true;
@@ -153,9 +177,9 @@ private:
             return;
         }
         scale_ *= 1.0 / (1.0 - cfg_.beta);
-        if (scale_ > gng_detail::kRescaleAbove) {
-            scale_ *= gng_detail::kRescaleBy;
-            for (double& e : e_) e *= gng_detail::kRescaleBy;
+        if (scale_ > naive::kRescaleAbove) {
+            scale_ *= naive::kRescaleBy;
+            for (double& e : e_) e *= naive::kRescaleBy;
         }
     }
 

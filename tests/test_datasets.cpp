@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <thread>
 
 #include "core/error.hpp"
@@ -60,21 +61,49 @@ TEST(Datasets, CatalogueExtractsIntoAFreshCache) {
     EXPECT_EQ(test::list_files(cache.path + "/cgal-data/points_3").size(), 31u);
 }
 
+// Vertex and triangle counts of an OFF file: "OFF", then "V F E", V vertex lines, F face lines
+// "n i1 ... in"; '#' starts a comment.
+std::pair<size_t, size_t> off_counts(const std::string& path) {
+    std::ifstream in(path);
+    std::vector<std::string> lines;
+    for (std::string line; std::getline(in, line);) {
+        line = line.substr(0, line.find('#'));
+        if (line.find_first_not_of(" \t\r") != std::string::npos) lines.push_back(line);
+    }
+    size_t next = 1;  // counts on the "OFF" line itself, or on the next one
+    const bool inline_counts = lines.at(0).find_first_of("0123456789") != std::string::npos;
+    std::istringstream header(inline_counts ? lines[0].substr(lines[0].find("OFF") + 3)
+                                            : lines.at(next++));
+    size_t v = 0, f = 0;
+    header >> v >> f;
+    const size_t first_vertex = next;
+    size_t triangles = 0;
+    for (size_t k = 0; k < f; ++k) {
+        std::istringstream face(lines.at(first_vertex + v + k));
+        size_t corners = 0;
+        face >> corners;
+        triangles += corners - 2;
+    }
+    return {v, triangles};
+}
+
 TEST(Datasets, CatalogueIndexListsEveryMeshAndPointSet) {
     const auto entries = catalogue_entries();
     size_t meshes = 0, points = 0;
     for (const auto& e : entries) (e.kind == CatalogueKind::mesh ? meshes : points)++;
     EXPECT_EQ(meshes, 143u);
     EXPECT_EQ(points, 31u);
-    // Counts agree with reading the file; point sets have no faces.
-    for (const char* name : {"bunny00", "blade", "turbine", "cube_quad", "sphere.ply"}) {
+    // Counts agree with the files themselves, counted here without our readers: an OFF file's
+    // vertex count and its faces fan-triangulated (a face of n corners gives n - 2 triangles).
+    for (const char* name : {"bunny00", "blade", "turbine", "cube_quad"}) {
         SCOPED_TRACE(name);
         const CatalogueEntry* e = find(entries, name, CatalogueKind::mesh);
         ASSERT_NE(e, nullptr);
         ASSERT_TRUE(e->readable()) << e->error;
-        const Mesh m = read_mesh(catalogue_dir() + "/" + e->file);
-        EXPECT_EQ(e->vertices, m.vertices.size());
-        EXPECT_EQ(e->faces, m.triangles.size());
+        ASSERT_EQ(fs::path(e->file).extension(), ".off");
+        const auto [vertices, triangles] = off_counts(catalogue_dir() + "/" + e->file);
+        EXPECT_EQ(e->vertices, vertices);
+        EXPECT_EQ(e->faces, triangles);
     }
     const CatalogueEntry* cube_quad = find(entries, "cube_quad", CatalogueKind::mesh);
     EXPECT_EQ(cube_quad->faces, 12u);  // 6 quads, fan-triangulated

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "core/random.hpp"
+#include "kernels/gng/gng.hpp"
 #include "kernels/gng/gng_cells.hpp"
 #include "kernels/gng/gng_heap.hpp"
 #include "kernels/gng/gng_links.hpp"
@@ -100,6 +101,15 @@ TEST(GngLinks, GrowBeyondTheInlineSixAndErase) {
     gng_detail::LinkList moved = std::move(links);
     EXPECT_EQ(moved.size(), 39u);
     while (!moved.empty()) moved.erase_at(moved.size() - 1);
+}
+
+// The step formulas by hand values (exact in float): w + eps (x - w), (a + b) / 2, |a - b|^2.
+TEST(GngParts, StepArithmeticByHand) {
+    EXPECT_EQ(gng_detail::move_toward(Vec3f(0, 0, 0), Vec3f(1, 2, 4), 0.25f),
+              Vec3f(0.25f, 0.5f, 1.f));
+    EXPECT_EQ(gng_detail::move_toward(Vec3f(2, 2, 2), Vec3f(0, 4, 2), 0.5f), Vec3f(1, 3, 2));
+    EXPECT_EQ(gng_detail::midpoint(Vec3f(1, 2, 3), Vec3f(3, 4, 7)), Vec3f(2, 3, 5));
+    EXPECT_EQ(gng_detail::sq_dist(Vec3f(1, 2, 3), Vec3f(4, 6, 3)), 25.f);
 }
 
 }  // namespace
