@@ -16,6 +16,12 @@
 
 namespace pcb {
 
+NonFinitePolicy non_finite_policy(const std::string& name) {
+    if (name == "reject") return NonFinitePolicy::reject;
+    if (name == "drop") return NonFinitePolicy::drop;
+    throw Error("non-finite policy: expected reject or drop, got '" + name + "'");
+}
+
 namespace io_detail {
 
 std::string slurp(const std::string& path) {
@@ -47,7 +53,10 @@ Error byte_error(const std::string& path, size_t offset, const std::string& what
 
 void PointPolicy::on_non_finite(const std::string& where) {
     if (options_.non_finite == NonFinitePolicy::reject)
-        throw Error(path_ + ": " + where + ": non-finite coordinate (NaN or Inf)");
+        throw Error(path_ + ": " + where +
+                    ": non-finite coordinate (NaN or Inf); to skip such points (the invalid "
+                    "pixels of a depth camera) use the drop policy: --non-finite drop on the "
+                    "command line, \"non_finite\": \"drop\" in a loader's params");
     ++dropped_;
 }
 

@@ -25,6 +25,8 @@
 namespace pcb {
 
 enum class NonFinitePolicy { reject, drop };
+/// "reject" / "drop" (the CLI's --non-finite and the loaders' `non_finite` parameter).
+NonFinitePolicy non_finite_policy(const std::string& name);
 
 struct ReadReport {
     size_t points_read = 0;        // points in the file

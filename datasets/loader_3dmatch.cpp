@@ -142,8 +142,10 @@ DatasetItem make_item(const Params& p, const std::string& item, uint64_t /*seed*
         if (item_id(pair) != item) continue;
         DatasetItem out;
         out.id = item;
-        out.input = read_cloud(fragment_path(l.root, pair.i));
-        out.input_b = std::make_shared<const Cloud>(read_cloud(fragment_path(l.root, pair.j)));
+        const ReadOptions read = cloud_read_options(p);
+        out.input = read_cloud(fragment_path(l.root, pair.i), read);
+        out.input_b =
+            std::make_shared<const Cloud>(read_cloud(fragment_path(l.root, pair.j), read));
         out.T_ab = pair.T;
         return out;
     }
@@ -159,7 +161,8 @@ PCB_REGISTER_LOADER(
     "3DMatch benchmark layout: root = <scene>, gt_log = ../<scene>-evaluation/gt.log",
     param("root", "", any(), "folder holding the fragments cloud_bin_<N>.ply"),
     param("gt_log", "gt.log", any(),
-          "ground-truth pairs file (relative paths are taken under root)"));
+          "ground-truth pairs file (relative paths are taken under root)"),
+    non_finite_param());
 
 }  // namespace
 }  // namespace pcb

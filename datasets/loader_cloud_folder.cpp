@@ -70,7 +70,7 @@ DatasetItem make_item(const Params& p, const std::string& item, uint64_t /*seed*
                     f.root);
     DatasetItem out;
     out.id = item;
-    out.input = read_cloud(f.root + "/" + item);
+    out.input = read_cloud(f.root + "/" + item, cloud_read_options(p));
     if (!f.poses.empty()) out.pose = folder_poses(f)[static_cast<size_t>(it - f.files.begin())];
     return out;
 }
@@ -81,7 +81,7 @@ PCB_REGISTER_LOADER(
     "(format by extension: .ply .pcd .xyz .txt .bin); optional poses file (T_world_view per "
     "cloud): one line per cloud of 12 numbers (3x4 [R|t] row by row, KITTI) or 16 (4x4 row by "
     "row), in sorted file order, or lines led by the file name; '#' comments",
-    param("root", "", any(), "folder holding the cloud files"),
+    param("root", "", any(), "folder holding the cloud files"), non_finite_param(),
     param("pattern", "*.ply,*.pcd,*.xyz", any(),
           "comma-separated file-name globs (* and ?) selecting the clouds"),
     param("poses", "", any(),

@@ -133,7 +133,7 @@ DatasetItem make_item(const Params& p, const std::string& item, uint64_t /*seed*
     const Scan scan = selected_scan(p, l, item);
     DatasetItem out;
     out.id = item;
-    out.input = read_cloud(l.velodyne + "/" + item + ".bin");
+    out.input = read_cloud(l.velodyne + "/" + item + ".bin", cloud_read_options(p));
     if (has_poses(l)) out.pose = scan_poses(l, {scan}).front();
     return out;
 }
@@ -150,7 +150,8 @@ PCB_REGISTER_LOADER(
     param("sequence", "00", any(), "sequence folder name, two digits (00-21)"),
     param("first", 0, at_least(0), "first scan number"),
     param("last", -1, at_least(-1), "last scan number, inclusive (-1 = the last scan)"),
-    param("step", 1, at_least(1), "scan stride: every step-th scan from first"));
+    param("step", 1, at_least(1), "scan stride: every step-th scan from first"),
+    non_finite_param());
 
 }  // namespace
 }  // namespace pcb

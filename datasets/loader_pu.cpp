@@ -60,8 +60,9 @@ DatasetItem make_item(const Params& p, const std::string& item, uint64_t /*seed*
     require_file(input, kWho, "the input point set of item '" + item + "'");
     DatasetItem out;
     out.id = item;
-    out.input = read_cloud(input);
-    if (!gt.empty()) out.gt = read_cloud(matched(gt, item, ".xyz", input, "ground truth"));
+    const ReadOptions read = cloud_read_options(p);
+    out.input = read_cloud(input, read);
+    if (!gt.empty()) out.gt = read_cloud(matched(gt, item, ".xyz", input, "ground truth"), read);
     if (!mesh.empty())
         out.mesh =
             std::make_shared<const Mesh>(read_mesh(matched(mesh, item, ".off", input, "mesh")));
@@ -78,7 +79,8 @@ PCB_REGISTER_LOADER(
     "them, e.g. PU-GAN/test_pointcloud/input_2048_4X/input_2048 and .../gt_8192",
     param("input_dir", "", any(), "folder of the input point sets <stem>.xyz"),
     param("gt_dir", "", any(), "folder of the ground-truth point sets <stem>.xyz (empty = none)"),
-    param("mesh_dir", "", any(), "folder of the meshes <stem>.off (empty = none)"));
+    param("mesh_dir", "", any(), "folder of the meshes <stem>.off (empty = none)"),
+    non_finite_param());
 
 }  // namespace
 }  // namespace pcb

@@ -70,6 +70,19 @@ void require_file(const std::string& path, const std::string& who, const std::st
                     " (expected " + what + ")");
 }
 
+ParamSpec non_finite_param() {
+    return param("non_finite", "reject", one_of({"reject", "drop"}),
+                 "points with a NaN or Inf coordinate: reject = the read fails naming the file "
+                 "and position; drop = they are skipped (invalid pixels of an organised depth "
+                 "image)");
+}
+
+ReadOptions cloud_read_options(const Params& p) {
+    ReadOptions o;
+    o.non_finite = non_finite_policy(p.str("non_finite"));
+    return o;
+}
+
 std::string path_under(const std::string& root, const std::string& path) {
     if (path.empty() || fs::path(path).is_absolute()) return path;
     return (fs::path(root) / path).string();

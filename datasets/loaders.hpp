@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "core/io.hpp"
+#include "core/params.hpp"
 #include "core/types.hpp"
 
 namespace pcb {
@@ -18,6 +20,13 @@ namespace pcb {
 /// file") unless `path` is an existing folder / regular file.
 void require_dir(const std::string& path, const std::string& who, const std::string& what);
 void require_file(const std::string& path, const std::string& who, const std::string& what);
+
+/// The `non_finite` parameter of the loaders that read clouds: "reject" (default: a NaN or Inf
+/// coordinate is an error naming the file and position) or "drop" (such points are skipped, e.g.
+/// the invalid pixels of an organised Kinect PCD).
+ParamSpec non_finite_param();
+/// ReadOptions for a loader's resolved `non_finite` parameter.
+ReadOptions cloud_read_options(const Params& p);
 
 /// `path` when absolute, else `root`/`path`.
 std::string path_under(const std::string& root, const std::string& path);

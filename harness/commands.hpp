@@ -19,15 +19,21 @@ struct RunArgs {
 int run(const RunArgs& args);
 int report(const std::string& dir, const std::string& formats);
 int compare(const std::string& dir, const std::string& baseline, const std::string& write_baseline);
+/// `non_finite`: the read policy of INPUT, "reject" or "drop".
 int apply(const std::string& method, const std::string& input, const std::string& output,
-          const std::vector<std::string>& params, uint64_t seed, int threads);
+          const std::vector<std::string>& params, uint64_t seed, int threads,
+          const std::string& non_finite = "reject");
 struct EvalArgs {
     std::string metric, pred, gt, mesh, t_est, t_gt, cloud, kp_a, kp_b, t_ab, cloud_b;
     std::vector<std::string> params;
     uint64_t seed = 0;
     int threads = 1;
+    std::string non_finite = "reject";  // read policy of every cloud file
 };
 int eval(const EvalArgs& args);
-int export_dataset(const std::string& manifest, const std::string& dir);
+/// `non_finite` (when not empty) sets the `non_finite` parameter of every dataset entry whose
+/// generator declares one and that does not give it.
+int export_dataset(const std::string& manifest, const std::string& dir,
+                   const std::string& non_finite = "");
 
 }  // namespace pcb::cli

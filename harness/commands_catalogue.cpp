@@ -29,7 +29,8 @@ Params resolve_cli_params(const Info& info, const std::vector<std::string>& para
 }  // namespace
 
 int apply(const std::string& method, const std::string& input, const std::string& output,
-          const std::vector<std::string>& params, uint64_t seed, int threads) {
+          const std::vector<std::string>& params, uint64_t seed, int threads,
+          const std::string& non_finite) {
     const MethodInfo* m = Registry::get().method(method);
     if (!m)
         throw Error("unknown method '" + method +
@@ -41,20 +42,25 @@ int apply(const std::string& method, const std::string& input, const std::string
     ReadReport rep;
     ReadOptions ro;
     ro.report = &rep;
+    ro.non_finite = non_finite_policy(non_finite);
     const Cloud in = read_cloud(input, ro);
     Context ctx{seed, threads};
     const Cloud out = m->make_cloud_stage(p)->apply(in, ctx);
     write_cloud(output, out);
     std::cerr << method << ": " << in.size() << " -> " << out.size() << " points, written to "
-              << output << "\n";
+              << output;
+    if (rep.dropped_nonfinite > 0)
+        std::cerr << " (" << rep.dropped_nonfinite << " of the " << rep.points_read
+                  << " input points had a non-finite coordinate and were dropped)";
+    std::cerr << "\n";
     return 0;
 }
 
 namespace {
 
-Keypoints read_keypoints(const std::string& path) {
+Keypoints read_keypoints(const std::string& path, const ReadOptions& ro) {
     Keypoints k;
-    k.points = read_cloud(path).points;
+    k.points = read_cloud(path, ro).points;
     k.source_index.assign(k.points.size(), -1);
     k.response.assign(k.points.size(), 0.f);
     return k;
@@ -74,16 +80,18 @@ int eval(const EvalArgs& a) {
     Pose t_est, t_gt, t_ab;
     Keypoints kp_a, kp_b;
     MetricInput in;
-    if (!a.pred.empty()) pred = read_cloud(a.pred), in.pred = &pred, in.input = &pred;
-    if (!a.gt.empty()) gt = read_cloud(a.gt), in.gt = &gt;
+    ReadOptions ro;
+    ro.non_finite = non_finite_policy(a.non_finite);
+    if (!a.pred.empty()) pred = read_cloud(a.pred, ro), in.pred = &pred, in.input = &pred;
+    if (!a.gt.empty()) gt = read_cloud(a.gt, ro), in.gt = &gt;
     if (!a.mesh.empty()) mesh = read_mesh(a.mesh), in.mesh = &mesh;
     if (!a.t_est.empty()) t_est = read_pose_matrix(a.t_est), in.T_est = &t_est;
     if (!a.t_gt.empty()) t_gt = read_pose_matrix(a.t_gt), in.T_gt = &t_gt;
-    if (!a.cloud.empty()) cloud = read_cloud(a.cloud), in.source = &cloud;
-    if (!a.kp_a.empty()) kp_a = read_keypoints(a.kp_a), in.kp_a = &kp_a;
-    if (!a.kp_b.empty()) kp_b = read_keypoints(a.kp_b), in.kp_b = &kp_b;
+    if (!a.cloud.empty()) cloud = read_cloud(a.cloud, ro), in.source = &cloud;
+    if (!a.kp_a.empty()) kp_a = read_keypoints(a.kp_a, ro), in.kp_a = &kp_a;
+    if (!a.kp_b.empty()) kp_b = read_keypoints(a.kp_b, ro), in.kp_b = &kp_b;
     if (!a.t_ab.empty()) t_ab = read_pose_matrix(a.t_ab), in.T_ab = &t_ab;
-    if (!a.cloud_b.empty()) cloud_b = read_cloud(a.cloud_b), in.cloud_b = &cloud_b;
+    if (!a.cloud_b.empty()) cloud_b = read_cloud(a.cloud_b, ro), in.cloud_b = &cloud_b;
     in.seed = a.seed;
     in.threads = a.threads;
     in.cache = make_metric_cache();

@@ -74,10 +74,27 @@ void write_item(Folder& f, const DatasetItem& item, uint64_t seed) {
               << "\n";
 }
 
+// The manifest with `non_finite` set in every dataset entry whose generator declares it.
+Plan with_non_finite(const Plan& plan, const std::string& policy) {
+    ojson m = plan.manifest;
+    auto set = [&](ojson& entry) {
+        const DatasetInfo* info = Registry::get().dataset(entry.value("generator", ""));
+        if (!info || !find_param(info->params, "non_finite")) return;
+        if (!entry.contains("params")) entry["params"] = ojson::object();
+        if (!entry["params"].contains("non_finite")) entry["params"]["non_finite"] = policy;
+    };
+    if (m.contains("dataset")) set(m["dataset"]);
+    if (m.contains("datasets"))
+        for (auto& e : m["datasets"]) set(e);
+    return make_plan(m, plan.file);
+}
+
 }  // namespace
 
-int export_dataset(const std::string& manifest, const std::string& dir) {
-    const Plan plan = load_plan(manifest);
+int export_dataset(const std::string& manifest, const std::string& dir,
+                   const std::string& non_finite) {
+    Plan plan = load_plan(manifest);
+    if (!non_finite.empty()) plan = with_non_finite(plan, non_finite);
     std::map<std::string, Folder> folders;  // by dataset pointer + params
     std::set<std::string> pairs_done;
     for (const auto& r : plan.runs) {

@@ -75,6 +75,13 @@ int main(int argc, char** argv) {
     apply->add_option("--param,-p", params, "method parameter key=value (repeatable)");
     apply->add_option("--seed", seed, "seed of Context::seed");
     apply->add_option("--threads", threads, "threads for the method")->check(CLI::PositiveNumber);
+    std::string non_finite = "reject";
+    const char* non_finite_doc =
+        "points with a NaN/Inf coordinate in the input files: reject (an error naming the file "
+        "and position) or drop (skipped: e.g. the invalid pixels of an organised Kinect PCD)";
+    apply->add_option("--non-finite", non_finite, non_finite_doc)
+        ->capture_default_str()
+        ->check(CLI::IsMember({"reject", "drop"}));
 
     pcb::cli::EvalArgs ev;
     auto* eval = app.add_subcommand(
@@ -96,6 +103,9 @@ int main(int argc, char** argv) {
     eval->add_option("--param,-p", ev.params, "metric parameter key=value (repeatable)");
     eval->add_option("--seed", ev.seed, "seed for randomised metrics");
     eval->add_option("--threads", ev.threads, "threads")->check(CLI::PositiveNumber);
+    eval->add_option("--non-finite", ev.non_finite, non_finite_doc)
+        ->capture_default_str()
+        ->check(CLI::IsMember({"reject", "drop"}));
 
     auto* dataset = app.add_subcommand("dataset", "export a manifest's dataset items as PLY files");
     dataset->add_option("MANIFEST", manifest, "experiment manifest (JSON)")->required();
@@ -104,6 +114,12 @@ int main(int argc, char** argv) {
                      "folder to write, per dataset: <item>.ply (+ .gt.ply, .mesh.ply, .b.ply), "
                      "poses.txt, pairs.txt, dataset.json")
         ->required();
+    std::string dataset_non_finite;
+    dataset
+        ->add_option("--non-finite", dataset_non_finite,
+                     "set the `non_finite` parameter (reject | drop) of every dataset entry whose "
+                     "loader reads clouds and that does not set it itself")
+        ->check(CLI::IsMember({"reject", "drop"}));
 
     try {
         app.parse(argc, argv);
@@ -121,9 +137,10 @@ int main(int argc, char** argv) {
                     "compare: give --baseline FILE (check) or --write-baseline FILE (make one)");
             return pcb::cli::compare(dir, baseline, write_baseline);
         }
-        if (*apply) return pcb::cli::apply(method, input, output, params, seed, threads);
+        if (*apply)
+            return pcb::cli::apply(method, input, output, params, seed, threads, non_finite);
         if (*eval) return pcb::cli::eval(ev);
-        if (*dataset) return pcb::cli::export_dataset(manifest, dir);
+        if (*dataset) return pcb::cli::export_dataset(manifest, dir, dataset_non_finite);
     } catch (const pcb::ManifestError& e) {
         std::cerr << "pcbench: invalid manifest: " << e.what() << "\n";
         return 2;
