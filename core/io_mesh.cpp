@@ -150,6 +150,15 @@ Mesh read_off(const std::string& path) {
     std::vector<std::string_view> tok;
     const OffCounts counts = off_counts(path, lines, tok);
     Mesh mesh;
+    // A vertex line has at least 5 characters ("0 0 0"), a face line 7 ("3 0 1 2"): a header
+    // that declares more than the file can hold is refused before any allocation (a corrupt
+    // count made the reader reserve 8 GB: found by fuzz/fuzz_off).
+    if (counts.vertices > data.size() / 5 || counts.faces > data.size() / 7)
+        throw line_error(path, 1,
+                         "the header declares " + std::to_string(counts.vertices) +
+                             " vertices and " + std::to_string(counts.faces) +
+                             " faces, more than a " + std::to_string(data.size()) +
+                             "-byte file can hold");
     mesh.vertices.reserve(counts.vertices);
     for (size_t i = 0; i < counts.vertices; ++i) {
         off_expect(path, lines, tok, "vertex", i, counts.vertices);

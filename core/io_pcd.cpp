@@ -87,18 +87,24 @@ std::vector<double> header_numbers(const std::vector<std::string_view>& tok) {
 }
 
 // PCL sizes its buffer from the header alone (points x point size) and zero-fills it, so one
-// corrupt count could exhaust memory before any error. Reject headers that claim far more data
-// than the file can hold (ascii needs >= 2 characters a value, LZF stays well under 256:1).
-void check_claimed_size(const std::string& path, uintmax_t file_size) {
+// corrupt count could exhaust memory before any error; and for binary_compressed data it trusts
+// the two sizes that lead the data: an uncompressed size below points x point size makes it read
+// past its buffer (found by fuzz/fuzz_pcd). So before PCL sees a file: ascii headers must not
+// claim far more than the file can hold (>= 2 characters a value); binary data must hold every
+// point; compressed data must decompress to exactly points x point size and lie in the file.
+void check_header_against_file(const std::string& path, uintmax_t file_size) {
     std::ifstream in(path, std::ios::binary);
-    std::string line;
+    std::string line, data_kind;
     std::vector<std::string_view> tok;
     std::vector<double> sizes, counts;
     double points = 0, width = 0, height = 1;
     for (int n = 0; n < 100 && std::getline(in, line); ++n) {
         split(line, tok);
         if (tok.empty() || tok[0][0] == '#') continue;
-        if (tok[0] == "DATA") break;
+        if (tok[0] == "DATA") {
+            if (tok.size() > 1) data_kind = std::string(tok[1]);
+            break;
+        }
         const std::vector<double> v = header_numbers(tok);
         if (tok[0] == "SIZE") sizes = v;
         if (tok[0] == "COUNT") counts = v;
@@ -111,11 +117,38 @@ void check_claimed_size(const std::string& path, uintmax_t file_size) {
     for (size_t i = 0; i < sizes.size(); ++i)
         step += sizes[i] * (i < counts.size() ? counts[i] : 1);
     const double claimed = std::max(points, width * height) * step;
+    const auto data_at = static_cast<double>(in ? static_cast<uintmax_t>(in.tellg()) : file_size);
+    const double available = static_cast<double>(file_size) - data_at;
+    char what[200];
     if (claimed > 256.0 * static_cast<double>(file_size) + (1 << 20)) {
-        char what[160];
         std::snprintf(what, sizeof what,
                       "PCD header claims %.0f bytes of points, more than a %ju-byte file can hold",
                       claimed, file_size);
+        throw Error(path + ": " + what);
+    }
+    if (data_kind == "binary" && available < claimed) {
+        std::snprintf(what, sizeof what,
+                      "PCD binary data holds %.0f bytes, its header needs %.0f (points x point "
+                      "size)",
+                      available, claimed);
+        throw Error(path + ": " + what);
+    }
+    if (data_kind != "binary_compressed") return;
+    uint32_t sizes_lead[2] = {0, 0};  // compressed, uncompressed
+    if (available < 8 || !in.read(reinterpret_cast<char*>(sizes_lead), 8))
+        throw Error(path + ": PCD binary_compressed data lacks its two leading sizes");
+    if (static_cast<double>(sizes_lead[1]) != claimed) {
+        std::snprintf(what, sizeof what,
+                      "PCD binary_compressed data decompresses to %u bytes, its header needs "
+                      "%.0f (points x point size)",
+                      sizes_lead[1], claimed);
+        throw Error(path + ": " + what);
+    }
+    if (static_cast<double>(sizes_lead[0]) > available - 8) {
+        std::snprintf(what, sizeof what,
+                      "PCD binary_compressed data claims %u compressed bytes, the file holds "
+                      "%.0f after the header",
+                      sizes_lead[0], available - 8);
         throw Error(path + ": " + what);
     }
 }
@@ -126,7 +159,7 @@ pcl::PCLPointCloud2 load(const std::string& path) {
     if (!std::filesystem::exists(path, ec))
         throw Error(path + ": cannot open for reading: No such file or directory");
     if (!std::filesystem::is_regular_file(path, ec)) throw Error(path + ": not a regular file");
-    check_claimed_size(path, std::filesystem::file_size(path, ec));
+    check_header_against_file(path, std::filesystem::file_size(path, ec));
     pcl::PCDReader reader;
     pcl::PCLPointCloud2 cloud;
     try {

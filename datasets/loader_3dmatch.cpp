@@ -27,88 +27,15 @@ namespace {
 
 constexpr const char* kWho = "fragments_3dmatch";
 
-struct GtPair {
-    long long i = 0, j = 0;
-    Pose T = Pose::Identity();  // T_i_j
-    size_t line = 0;            // line of the "i j n" header
-};
-
-std::string at_line(const std::string& path, size_t line) {
-    return path + ": line " + std::to_string(line) + ": ";
-}
-
-bool parse_index(const std::string& tok, long long& v) {
-    double d = 0.0;
-    if (!parse_number(tok, d) || d != static_cast<double>(static_cast<long long>(d)) || d < 0)
-        return false;
-    v = static_cast<long long>(d);
-    return true;
-}
-
-std::vector<GtPair> read_gt_log(const std::string& path) {
-    std::istringstream in(read_file(path));
-    std::vector<GtPair> out;
-    std::map<std::pair<long long, long long>, size_t> seen;
-    size_t line = 0;
-    std::string raw;
-    auto next = [&](std::vector<std::string>& tok) {  // next line with content
-        while (std::getline(in, raw)) {
-            ++line;
-            tok = line_tokens(raw);
-            if (!tok.empty()) return true;
-        }
-        return false;
-    };
-    std::vector<std::string> tok;
-    while (next(tok)) {
-        GtPair pair;
-        pair.line = line;
-        long long n = 0;
-        if (tok.size() != 3 || !parse_index(tok[0], pair.i) || !parse_index(tok[1], pair.j) ||
-            !parse_index(tok[2], n))
-            throw Error(at_line(path, line) +
-                        "expected a pair header 'i j n' (3 non-negative integers: the fragment "
-                        "ids and the fragment count)");
-        Eigen::Matrix4d m;
-        for (int r = 0; r < 4; ++r) {
-            if (!next(tok))
-                throw Error(at_line(path, line + 1) + "unexpected end of file: expected row " +
-                            std::to_string(r + 1) + " of the 4x4 matrix of pair " +
-                            std::to_string(pair.i) + " " + std::to_string(pair.j) + " (line " +
-                            std::to_string(pair.line) + ")");
-            if (tok.size() != 4)
-                throw Error(at_line(path, line) + "expected 4 numbers (row " +
-                            std::to_string(r + 1) + " of a 4x4 matrix), found " +
-                            std::to_string(tok.size()));
-            for (int c = 0; c < 4; ++c)
-                if (!parse_number(tok[static_cast<size_t>(c)], m(r, c)))
-                    throw Error(at_line(path, line) + "expected a finite number, found '" +
-                                tok[static_cast<size_t>(c)] + "'");
-        }
-        if (const std::string problem = rigid_problem(m); !problem.empty())
-            throw Error(at_line(path, pair.line) + "pair " + std::to_string(pair.i) + " " +
-                        std::to_string(pair.j) + ": " + problem + " (expected a rigid transform)");
-        pair.T.matrix() = m;
-        const auto [it, fresh] = seen.emplace(std::make_pair(pair.i, pair.j), pair.line);
-        if (!fresh)
-            throw Error(at_line(path, pair.line) + "pair " + std::to_string(pair.i) + " " +
-                        std::to_string(pair.j) + " is listed twice (first at line " +
-                        std::to_string(it->second) + ")");
-        out.push_back(pair);
-    }
-    if (out.empty()) throw Error(path + ": no pair (expected blocks of 'i j n' and a 4x4 matrix)");
-    return out;
-}
-
 std::string fragment_path(const std::string& root, long long id) {
     return root + "/cloud_bin_" + std::to_string(id) + ".ply";
 }
 
-std::string item_id(const GtPair& p) { return std::to_string(p.i) + "-" + std::to_string(p.j); }
+std::string item_id(const GtLogPair& p) { return std::to_string(p.i) + "-" + std::to_string(p.j); }
 
 struct Listing {
     std::string root, log;
-    std::vector<GtPair> pairs;
+    std::vector<GtLogPair> pairs;
 };
 
 Listing listing(const Params& p) {
@@ -123,7 +50,7 @@ Listing listing(const Params& p) {
     for (const auto& pair : l.pairs)
         for (const long long id : {pair.i, pair.j})
             if (!std::filesystem::is_regular_file(fragment_path(l.root, id)))
-                throw Error(at_line(l.log, pair.line) + "pair " + std::to_string(pair.i) + " " +
+                throw Error(line_prefix(l.log, pair.line) + "pair " + std::to_string(pair.i) + " " +
                             std::to_string(pair.j) + " needs " + fragment_path(l.root, id) +
                             ", which is not found (expected the fragment cloud_bin_" +
                             std::to_string(id) + ".ply in root)");

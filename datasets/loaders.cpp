@@ -24,13 +24,9 @@ namespace pcb {
 
 namespace fs = std::filesystem;
 
-namespace {
-
 std::string line_prefix(const std::string& path, size_t line) {
     return path + ": line " + std::to_string(line) + ": ";
 }
-
-}  // namespace
 
 std::vector<std::string> line_tokens(const std::string& text) {
     std::string line = text;
@@ -68,6 +64,74 @@ void require_file(const std::string& path, const std::string& who, const std::st
                      : fs::is_directory(path, ec) ? "a folder, not a file"
                                                   : "not a regular file") +
                     " (expected " + what + ")");
+}
+
+namespace {
+
+// A non-negative whole number that fits a long long (the range is checked before the cast: a
+// cast of 1.8e41 is undefined behaviour, found by fuzz/fuzz_gt_log).
+bool parse_index(const std::string& tok, long long& v) {
+    double d = 0.0;
+    if (!parse_number(tok, d) || d < 0 || d >= 9.2e18 || d != std::floor(d)) return false;
+    v = static_cast<long long>(d);
+    return true;
+}
+
+}  // namespace
+
+std::vector<GtLogPair> read_gt_log(const std::string& path) {
+    std::istringstream in(read_file(path));
+    std::vector<GtLogPair> out;
+    std::map<std::pair<long long, long long>, size_t> seen;
+    size_t line = 0;
+    std::string raw;
+    auto next = [&](std::vector<std::string>& tok) {  // next line with content
+        while (std::getline(in, raw)) {
+            ++line;
+            tok = line_tokens(raw);
+            if (!tok.empty()) return true;
+        }
+        return false;
+    };
+    std::vector<std::string> tok;
+    while (next(tok)) {
+        GtLogPair pair;
+        pair.line = line;
+        long long n = 0;
+        if (tok.size() != 3 || !parse_index(tok[0], pair.i) || !parse_index(tok[1], pair.j) ||
+            !parse_index(tok[2], n))
+            throw Error(line_prefix(path, line) +
+                        "expected a pair header 'i j n' (3 non-negative integers: the fragment "
+                        "ids and the fragment count)");
+        Eigen::Matrix4d m;
+        for (int r = 0; r < 4; ++r) {
+            if (!next(tok))
+                throw Error(line_prefix(path, line + 1) + "unexpected end of file: expected row " +
+                            std::to_string(r + 1) + " of the 4x4 matrix of pair " +
+                            std::to_string(pair.i) + " " + std::to_string(pair.j) + " (line " +
+                            std::to_string(pair.line) + ")");
+            if (tok.size() != 4)
+                throw Error(line_prefix(path, line) + "expected 4 numbers (row " +
+                            std::to_string(r + 1) + " of a 4x4 matrix), found " +
+                            std::to_string(tok.size()));
+            for (int c = 0; c < 4; ++c)
+                if (!parse_number(tok[static_cast<size_t>(c)], m(r, c)))
+                    throw Error(line_prefix(path, line) + "expected a finite number, found '" +
+                                tok[static_cast<size_t>(c)] + "'");
+        }
+        if (const std::string problem = rigid_problem(m); !problem.empty())
+            throw Error(line_prefix(path, pair.line) + "pair " + std::to_string(pair.i) + " " +
+                        std::to_string(pair.j) + ": " + problem + " (expected a rigid transform)");
+        pair.T.matrix() = m;
+        const auto [it, fresh] = seen.emplace(std::make_pair(pair.i, pair.j), pair.line);
+        if (!fresh)
+            throw Error(line_prefix(path, pair.line) + "pair " + std::to_string(pair.i) + " " +
+                        std::to_string(pair.j) + " is listed twice (first at line " +
+                        std::to_string(it->second) + ")");
+        out.push_back(pair);
+    }
+    if (out.empty()) throw Error(path + ": no pair (expected blocks of 'i j n' and a 4x4 matrix)");
+    return out;
 }
 
 ParamSpec non_finite_param() {

@@ -34,6 +34,9 @@ std::string path_under(const std::string& root, const std::string& path);
 /// Comma-separated list, each entry trimmed of spaces, empty entries dropped.
 std::vector<std::string> split_list(const std::string& text);
 
+/// "<path>: line <N>: ", the prefix of every error about a line of a text file.
+std::string line_prefix(const std::string& path, size_t line);
+
 /// Tokens of one text line: '#' starts a comment; spaces, tabs, commas and '\r' separate.
 std::vector<std::string> line_tokens(const std::string& line);
 
@@ -57,6 +60,19 @@ struct PoseLine {
     Pose pose = Pose::Identity();
     size_t line = 0;  // 1-based line number in the file
 };
+
+/// One pair of a 3DMatch / Redwood gt.log: fragments i and j and T_i_j (maps j into i).
+struct GtLogPair {
+    long long i = 0, j = 0;
+    Pose T = Pose::Identity();  // T_i_j
+    size_t line = 0;            // line of the "i j n" header
+};
+
+/// Reads a gt.log: blocks of a line "i j n" (non-negative integers) and the 4x4 matrix in 4
+/// lines. Throws pcb::Error "<path>: line <N>: <what was expected>" for a malformed header, a
+/// short or wrong row, a non-finite number, a matrix that is not rigid, a pair listed twice; and
+/// "<path>: no pair ..." for a file without one.
+std::vector<GtLogPair> read_gt_log(const std::string& path);
 
 /// Reads a poses file: one pose per non-blank line ('#' starts a comment; numbers separated by
 /// spaces, tabs or commas), each line 12 numbers (3x4 [R|t] row by row, KITTI) or 16 (4x4 row

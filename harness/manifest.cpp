@@ -409,6 +409,8 @@ Plan load_plan(const std::string& path) {
             text[i] == '\n' ? (++line, col = 1) : ++col;
         throw ManifestError(path + ": line " + std::to_string(line) + ", column " +
                             std::to_string(col) + ": invalid JSON (" + e.what() + ")");
+    } catch (const ojson::exception& e) {  // e.g. a number beyond double's range (fuzz_manifest)
+        throw ManifestError(path + ": invalid JSON (" + e.what() + ")");
     }
     return make_plan(m, path);
 }

@@ -1,0 +1,14 @@
+// libFuzzer target: the .obj reader (core/io.hpp).
+#include "core/io.hpp"
+#include "fuzz_util.hpp"
+
+using namespace pcb;
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+    const std::string path = fuzz::write_input(data, size, "in.obj");
+    {
+        fuzz::expect_value_or_error([&] { read_mesh(path); });
+    }
+    std::remove(path.c_str());
+    return 0;
+}
