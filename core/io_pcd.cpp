@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -86,70 +87,102 @@ std::vector<double> header_numbers(const std::vector<std::string_view>& tok) {
     return out;
 }
 
-// PCL sizes its buffer from the header alone (points x point size) and zero-fills it, so one
-// corrupt count could exhaust memory before any error; and for binary_compressed data it trusts
-// the two sizes that lead the data: an uncompressed size below points x point size makes it read
-// past its buffer (found by fuzz/fuzz_pcd). So before PCL sees a file: ascii headers must not
-// claim far more than the file can hold (>= 2 characters a value); binary data must hold every
-// point; compressed data must decompress to exactly points x point size and lie in the file.
+// The header as PCL 1.13 will read it (pcd_io.cpp readHeader), checked by us first: PCL sizes
+// its buffer from the header alone (points x point size) and zero-fills it, so one corrupt count
+// could exhaust memory before any error; and it trusts what it reads: a negative COUNT, a SIZE
+// other than 1/2/4/8, or a binary_compressed block whose uncompressed size is below points x
+// point size make it read past its buffer (found by fuzz/fuzz_pcd). So before PCL sees a file:
+// FIELDS, SIZE, TYPE and COUNT agree and hold sane values, WIDTH x HEIGHT = POINTS, ascii data
+// does not claim far more than the file can hold (>= 2 characters a value), binary data holds
+// every point, compressed data decompresses to exactly points x point size and lies in the file.
+// DATA's kind is PCL's prefix rule: "binary_compressed..." before "binary...", else ascii.
 void check_header_against_file(const std::string& path, uintmax_t file_size) {
     std::ifstream in(path, std::ios::binary);
     std::string line, data_kind;
     std::vector<std::string_view> tok;
     std::vector<double> sizes, counts;
-    double points = 0, width = 0, height = 1;
-    for (int n = 0; n < 100 && std::getline(in, line); ++n) {
+    size_t fields = 0, types = 0, header_line = 0;
+    double points = -1, width = -1, height = -1;
+    auto fail = [&](const std::string& what) {
+        throw Error(path + ": line " + std::to_string(header_line) + ": PCD header: " + what);
+    };
+    auto whole = [](double v, double lo) { return v >= lo && v <= 1e15 && v == std::floor(v); };
+    while (std::getline(in, line) && header_line < 1000) {
+        ++header_line;
         split(line, tok);
         if (tok.empty() || tok[0][0] == '#') continue;
-        if (tok[0] == "DATA") {
-            if (tok.size() > 1) data_kind = std::string(tok[1]);
+        const std::vector<double> v = header_numbers(tok);
+        const std::string_view key = tok[0];
+        if (key.substr(0, 4) == "DATA") {
+            const std::string_view kind = tok.size() > 1 ? tok[1] : std::string_view();
+            data_kind = kind.substr(0, 17) == "binary_compressed" ? "binary_compressed"
+                        : kind.substr(0, 6) == "binary"           ? "binary"
+                                                                  : "ascii";
             break;
         }
-        const std::vector<double> v = header_numbers(tok);
-        if (tok[0] == "SIZE") sizes = v;
-        if (tok[0] == "COUNT") counts = v;
-        if (v.empty()) continue;
-        if (tok[0] == "POINTS") points = v[0];
-        if (tok[0] == "WIDTH") width = v[0];
-        if (tok[0] == "HEIGHT") height = v[0];
+        if (key == "FIELDS") fields = tok.size() - 1;
+        if (key == "TYPE") types = tok.size() - 1;
+        if (key == "SIZE") {
+            sizes = v;
+            for (double x : v)
+                if (x != 1 && x != 2 && x != 4 && x != 8) fail("SIZE values must be 1, 2, 4 or 8");
+        }
+        if (key == "COUNT") {
+            counts = v;
+            for (double x : v)
+                if (!whole(x, 1)) fail("COUNT values must be whole numbers >= 1");
+        }
+        if ((key == "WIDTH" || key == "HEIGHT" || key == "POINTS") &&
+            (v.size() != 1 || !whole(v[0], 0)))
+            fail(std::string(key) + " must be one whole number >= 0");
+        if (key == "WIDTH") width = v[0];
+        if (key == "HEIGHT") height = v[0];
+        if (key == "POINTS") points = v[0];
     }
+    if (data_kind.empty()) fail("no DATA line");
+    if (fields == 0 || sizes.size() != fields || types != fields ||
+        (!counts.empty() && counts.size() != fields))
+        fail("FIELDS, SIZE, TYPE and COUNT must name the same number of fields");
+    if (width < 0 || (points >= 0 && height >= 0 && points != width * height))
+        fail("WIDTH x HEIGHT must equal POINTS");
+    const double n = points >= 0 ? points : width * std::max(height, 1.0);
     double step = 0;
-    for (size_t i = 0; i < sizes.size(); ++i)
-        step += sizes[i] * (i < counts.size() ? counts[i] : 1);
-    const double claimed = std::max(points, width * height) * step;
-    const auto data_at = static_cast<double>(in ? static_cast<uintmax_t>(in.tellg()) : file_size);
+    for (size_t i = 0; i < sizes.size(); ++i) step += sizes[i] * (counts.empty() ? 1 : counts[i]);
+    const double claimed = n * step;
+    const double data_at = static_cast<double>(static_cast<uintmax_t>(in.tellg()));
     const double available = static_cast<double>(file_size) - data_at;
     char what[200];
     if (claimed > 256.0 * static_cast<double>(file_size) + (1 << 20)) {
         std::snprintf(what, sizeof what,
-                      "PCD header claims %.0f bytes of points, more than a %ju-byte file can hold",
+                      "claims %.0f bytes of points, more than a %ju-byte file "
+                      "can hold",
                       claimed, file_size);
-        throw Error(path + ": " + what);
+        fail(what);
     }
     if (data_kind == "binary" && available < claimed) {
         std::snprintf(what, sizeof what,
-                      "PCD binary data holds %.0f bytes, its header needs %.0f (points x point "
-                      "size)",
+                      "binary data holds %.0f bytes, the header needs %.0f "
+                      "(points x point size)",
                       available, claimed);
-        throw Error(path + ": " + what);
+        fail(what);
     }
     if (data_kind != "binary_compressed") return;
-    uint32_t sizes_lead[2] = {0, 0};  // compressed, uncompressed
-    if (available < 8 || !in.read(reinterpret_cast<char*>(sizes_lead), 8))
-        throw Error(path + ": PCD binary_compressed data lacks its two leading sizes");
-    if (static_cast<double>(sizes_lead[1]) != claimed) {
+    uint32_t lead[2] = {0, 0};  // compressed, uncompressed
+    if (available < 8 || !in.read(reinterpret_cast<char*>(lead), 8))
+        fail("binary_compressed data lacks its two leading sizes");
+    if (static_cast<double>(lead[1]) != claimed) {
         std::snprintf(what, sizeof what,
-                      "PCD binary_compressed data decompresses to %u bytes, its header needs "
-                      "%.0f (points x point size)",
-                      sizes_lead[1], claimed);
-        throw Error(path + ": " + what);
+                      "binary_compressed data decompresses to %u bytes, the "
+                      "header needs %.0f (points x point size)",
+                      lead[1], claimed);
+        fail(what);
     }
-    if (static_cast<double>(sizes_lead[0]) > available - 8) {
+    if (static_cast<double>(lead[0]) > available - 8) {
         std::snprintf(what, sizeof what,
-                      "PCD binary_compressed data claims %u compressed bytes, the file holds "
-                      "%.0f after the header",
-                      sizes_lead[0], available - 8);
-        throw Error(path + ": " + what);
+                      "binary_compressed data claims %u compressed bytes, the "
+                      "file holds %.0f after the header",
+                      lead[0], available - 8);
+        fail(what);
     }
 }
 
