@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <iostream>
 #include <sstream>
+#include <vector>
 
 #include "core/error.hpp"
 #include "core/registry.hpp"
@@ -147,6 +148,66 @@ std::string anchor(const std::string& title) {  // GitHub's heading anchors
     return a;
 }
 
+// A row of the summary table: the kind, then every name linked to its section.
+template <class Names>
+void md_summary_row(std::ostream& out, const std::string& kind, const Names& names) {
+    out << "| " << kind << " |";
+    std::string sep = " ";
+    for (const std::string& name : names) {
+        out << sep << "[" << code(name) << "](#" << anchor(name) << ")";
+        sep = ", ";
+    }
+    out << " |\n";
+}
+
+template <class Map>
+std::vector<std::string> names_of(const Map& m) {
+    std::vector<std::string> out;
+    for (const auto& kv : m) out.push_back(kv.first);
+    return out;
+}
+
+std::vector<std::string> method_names(StageKind k) {
+    std::vector<std::string> out;
+    for (const auto& [name, m] : Registry::get().methods())
+        if (m.kind() == k) out.push_back(name);
+    return out;
+}
+
+void md_methods(std::ostream& out, StageKind k) {
+    std::string title = plural(k);
+    title[0] = static_cast<char>(std::toupper(static_cast<unsigned char>(title[0])));
+    out << "## " << title << "\n\n";
+    for (const auto& name : method_names(k)) {
+        const MethodInfo& m = *Registry::get().method(name);
+        out << "### " << name << "\n\n"
+            << to_string(k) << ", version " << m.version << ". " << m.doc << "\n\n";
+        md_params(out, m.params);
+    }
+}
+
+void md_metric(std::ostream& out, const MetricInfo& m) {
+    out << "### " << m.name << "\n\nversion " << m.version << ". " << m.doc << "\n\n";
+    md_params(out, m.params);
+    out << "| reports | direction | unit | what |\n|---|---|---|---|\n";
+    for (const auto& o : m.outputs) {
+        std::string notes;
+        if (o.timing) notes += "; timing";
+        if (o.per_stage) notes += "; also per stage as " + o.name + ".<stage>";
+        if (o.pool) notes += "; pooled form";
+        out << "| " << code(o.name) << " | " << direction_text(o.direction) << " | " << cell(o.unit)
+            << " | " << cell(o.doc + notes) << " |\n";
+    }
+    out << "\n";
+}
+
+void md_dataset(std::ostream& out, const DatasetInfo& d) {
+    out << "### " << d.name << "\n\n"
+        << to_string(d.kind) << (d.is_sequence() ? " (a sequence of posed views)" : "")
+        << ", version " << d.version << ". " << d.doc << "\n\n";
+    md_params(out, d.params);
+}
+
 std::string markdown() {
     const auto& reg = Registry::get();
     std::ostringstream out;
@@ -155,61 +216,15 @@ std::string markdown() {
            "fails when this copy differs from the binary's output). `pcbench list` prints the "
            "same as text, with the mesh catalogue.\n\n";
     out << "| kind | names |\n|---|---|\n";
-    for (StageKind k : kKinds) {
-        out << "| " << plural(k) << " |";
-        std::string sep = " ";
-        for (const auto& [name, m] : reg.methods())
-            if (m.kind() == k)
-                out << sep << "[" << code(name) << "](#" << anchor(name) << ")", sep = ", ";
-        out << " |\n";
-    }
-    for (const char* what : {"metrics", "datasets"}) {
-        out << "| " << what << " |";
-        std::string sep = " ";
-        auto add = [&](const std::string& name) {
-            out << sep << "[" << code(name) << "](#" << anchor(name) << ")";
-            sep = ", ";
-        };
-        if (std::string(what) == "metrics")
-            for (const auto& kv : reg.metrics()) add(kv.first);
-        else
-            for (const auto& kv : reg.datasets()) add(kv.first);
-        out << " |\n";
-    }
+    for (StageKind k : kKinds) md_summary_row(out, plural(k), method_names(k));
+    md_summary_row(out, "metrics", names_of(reg.metrics()));
+    md_summary_row(out, "datasets", names_of(reg.datasets()));
     out << "\n";
-    for (StageKind k : kKinds) {
-        std::string title = plural(k);
-        title[0] = static_cast<char>(std::toupper(static_cast<unsigned char>(title[0])));
-        out << "## " << title << "\n\n";
-        for (const auto& [name, m] : reg.methods()) {
-            if (m.kind() != k) continue;
-            out << "### " << name << "\n\n"
-                << to_string(k) << ", version " << m.version << ". " << m.doc << "\n\n";
-            md_params(out, m.params);
-        }
-    }
+    for (StageKind k : kKinds) md_methods(out, k);
     out << "## Metrics\n\n";
-    for (const auto& [name, m] : reg.metrics()) {
-        out << "### " << name << "\n\nversion " << m.version << ". " << m.doc << "\n\n";
-        md_params(out, m.params);
-        out << "| reports | direction | unit | what |\n|---|---|---|---|\n";
-        for (const auto& o : m.outputs) {
-            std::string notes;
-            if (o.timing) notes += "; timing";
-            if (o.per_stage) notes += "; also per stage as " + o.name + ".<stage>";
-            if (o.pool) notes += "; pooled form";
-            out << "| " << code(o.name) << " | " << direction_text(o.direction) << " | "
-                << cell(o.unit) << " | " << cell(o.doc + notes) << " |\n";
-        }
-        out << "\n";
-    }
+    for (const auto& kv : reg.metrics()) md_metric(out, kv.second);
     out << "## Datasets\n\n";
-    for (const auto& [name, d] : reg.datasets()) {
-        out << "### " << name << "\n\n"
-            << to_string(d.kind) << (d.is_sequence() ? " (a sequence of posed views)" : "")
-            << ", version " << d.version << ". " << d.doc << "\n\n";
-        md_params(out, d.params);
-    }
+    for (const auto& kv : reg.datasets()) md_dataset(out, kv.second);
     std::string text = out.str();
     while (text.size() > 1 && text[text.size() - 1] == '\n' && text[text.size() - 2] == '\n')
         text.pop_back();
