@@ -68,9 +68,9 @@ int run(const RunArgs& a) {
     const RunSummary s = run_plan(p, opt);
     collect(opt.out_dir, p);
     std::cerr << "pcbench: " << s.planned << " runs planned, " << s.in_shard << " in this shard, "
-              << s.skipped << " already ok, " << s.ok << " ok, " << s.failed
-              << " failed; records in " << runs_dir(opt.out_dir) << ", summary in "
-              << (fs::path(opt.out_dir) / "runs.csv").string() << "\n";
+              << s.skipped << " already ok, " << s.elsewhere << " run by another process, " << s.ok
+              << " ok, " << s.failed << " failed; records in " << runs_dir(opt.out_dir)
+              << ", summary in " << (fs::path(opt.out_dir) / "runs.csv").string() << "\n";
     return s.failed > 0 ? 1 : 0;
 }
 

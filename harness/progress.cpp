@@ -46,6 +46,11 @@ void Progress::report(const Run& run, bool ok, double seconds, const std::string
     std::fflush(stderr);
 }
 
+void Progress::elsewhere() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (total_ > 0) --total_;
+}
+
 void Progress::finish() {
     if (!enabled_) return;
     if (tty_ && total_ > 0) std::fprintf(stderr, "\n");

@@ -14,6 +14,8 @@ class Progress {
 public:
     Progress(size_t total, size_t skipped, bool enabled);
     void report(const Run& run, bool ok, double seconds, const std::string& error);
+    /// A run of the plan that another process sharing the folder holds: one fewer to wait for.
+    void elsewhere();
     void finish();
 
 private:

@@ -25,13 +25,11 @@ std::string utc_now_iso() {
     return out;
 }
 
-namespace {
 std::string host_name() {
     char buf[256] = {0};
     if (gethostname(buf, sizeof buf - 1) != 0) return "unknown";
     return buf;
 }
-}  // namespace
 
 ojson provenance(int threads, uint64_t seed, const std::string& start, const std::string& end) {
     const BuildInfo& b = build_info();

@@ -6,6 +6,7 @@
 
 #include "core/error.hpp"
 #include "core/stopwatch.hpp"
+#include "harness/claims.hpp"
 #include "harness/dataset_cache.hpp"
 #include "harness/execute.hpp"
 #include "harness/identity.hpp"
@@ -41,13 +42,29 @@ RunSummary run_plan(const Plan& plan, const RunOptions& opt) {
     Progress progress(todo.size(), summary.skipped, opt.progress);
     std::atomic<size_t> next{0};
     std::mutex count_mutex;
+    RunClaims claims(opt.out_dir);
+    auto release = [&](const Run& run) {
+        cache.release(run);
+        for (const auto& k : stage_cache_keys(run)) stages.release(k);
+    };
     auto worker = [&] {
         for (size_t i = next++; i < todo.size(); i = next++) {
             const Run& run = *todo[i];
+            // Another process sharing the folder has it, or finished it since we looked.
+            const bool mine = claims.try_claim(run.run_id);
+            if (!mine || (opt.resume && stored_ok(opt.out_dir, run.run_id))) {
+                if (mine) claims.release(run.run_id);
+                release(run);
+                {
+                    std::lock_guard<std::mutex> lock(count_mutex);
+                    ++summary.elsewhere;
+                }
+                progress.elsewhere();
+                continue;
+            }
             const auto t0 = Clock::now();
             ojson record = execute_run(plan, run, opt.threads, cache, &stages);
-            cache.release(run);
-            for (const auto& k : stage_cache_keys(run)) stages.release(k);
+            release(run);
             bool ok = record["status"] == "ok";
             std::string error = ok ? "" : record["error"].get<std::string>();
             try {
@@ -56,6 +73,7 @@ RunSummary run_plan(const Plan& plan, const RunOptions& opt) {
                 ok = false;
                 error = std::string("cannot store the record: ") + e.what();
             }
+            claims.release(run.run_id);
             {
                 std::lock_guard<std::mutex> lock(count_mutex);
                 ok ? ++summary.ok : ++summary.failed;

@@ -1,7 +1,9 @@
 // Runner: a thread pool over the runs of a plan (or of one shard of it: identity.hpp shard_of).
 // Each run is isolated (an exception becomes a `failed` record and the sweep goes on:
 // harness/execute.hpp), each record is written atomically, and runs stored as ok are skipped on
-// resume. Seeds come from the plan, never from the order of execution.
+// resume. Several processes may share one folder: each run is claimed first (harness/claims.hpp)
+// and left to the process that holds it. Seeds come from the plan, never from the order of
+// execution.
 #pragma once
 
 #include <string>
@@ -21,9 +23,10 @@ struct RunOptions {
 };
 
 struct RunSummary {
-    size_t planned = 0;   // runs in the plan
-    size_t in_shard = 0;  // runs of this shard
-    size_t skipped = 0;   // already stored as ok
+    size_t planned = 0;    // runs in the plan
+    size_t in_shard = 0;   // runs of this shard
+    size_t skipped = 0;    // already stored as ok
+    size_t elsewhere = 0;  // claimed by another process sharing the folder (harness/claims.hpp)
     size_t ok = 0, failed = 0;
 };
 

@@ -1,5 +1,6 @@
 #include "harness/store.hpp"
 
+#include <chrono>
 #include <filesystem>
 #include <iostream>
 
@@ -44,7 +45,15 @@ std::map<std::string, ojson> load_records(const std::string& out_dir, bool clean
     for (const auto& entry : fs::directory_iterator(dir)) {
         const std::string name = entry.path().filename().string();
         if (is_atomic_temp_name(name)) {
-            if (clean_temp) fs::remove(entry.path(), ec);
+            // A record is written in milliseconds: a temporary file older than 10 minutes was
+            // left by a killed writer. Younger ones may be another process's write in flight
+            // (several processes share a folder), so they stay.
+            const auto written = fs::last_write_time(entry.path(), ec);
+            const double age_s =
+                ec ? 0.0
+                   : std::chrono::duration<double>(fs::file_time_type::clock::now() - written)
+                         .count();
+            if (clean_temp && age_s > 600.0) fs::remove(entry.path(), ec);
             continue;
         }
         if (entry.path().extension() != ".json") continue;
@@ -60,6 +69,19 @@ std::map<std::string, ojson> load_records(const std::string& out_dir, bool clean
         }
     }
     return out;
+}
+
+bool stored_ok(const std::string& out_dir, const std::string& run_id) {
+    const std::string path = record_path(out_dir, run_id);
+    std::error_code ec;
+    if (!fs::exists(path, ec)) return false;
+    try {
+        const ojson r = ojson::parse(read_file(path));
+        check_record(r);
+        return r["status"] == "ok";
+    } catch (const std::exception&) {
+        return false;
+    }
 }
 
 void save_manifest(const std::string& out_dir, const Plan& plan) {

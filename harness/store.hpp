@@ -18,10 +18,14 @@ std::string record_path(const std::string& out_dir, const std::string& run_id);
 /// Writes the record atomically under runs/<run_id>.json.
 void write_record(const std::string& out_dir, const ojson& record);
 
-/// Every readable record under DIR/runs, by run id. Temporary files of killed writers are
-/// ignored (and removed when `clean_temp`); an unreadable record is reported on stderr and left
-/// out, so the run counts as missing and is run again.
+/// Every readable record under DIR/runs, by run id. Temporary files of writers are ignored (and,
+/// with `clean_temp`, removed once older than 10 minutes: left by a killed writer, not another
+/// process's write in flight); an unreadable record is reported on stderr and left out, so the
+/// run counts as missing and is run again.
 std::map<std::string, ojson> load_records(const std::string& out_dir, bool clean_temp = false);
+
+/// Whether DIR/runs/<run_id>.json is a readable record with status ok.
+bool stored_ok(const std::string& out_dir, const std::string& run_id);
 
 /// Saves the manifest beside the runs (DIR/manifest.json), so report/compare need only DIR.
 void save_manifest(const std::string& out_dir, const Plan& plan);

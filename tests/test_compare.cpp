@@ -2,6 +2,7 @@
 // for an inline manifest. Tables and runs.csv: tests/test_report.cpp.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <filesystem>
 
 #include "core/error.hpp"
@@ -302,8 +303,11 @@ TEST_F(StoreTest, TempAndCorruptFilesIgnored) {
     EXPECT_EQ(loaded.count(id), 1u);
     EXPECT_TRUE(fs::exists(temp));  // left alone without clean_temp
     loaded = pcb::load_records(out(), true);
+    EXPECT_TRUE(fs::exists(temp));  // young: maybe another process's write in flight
+    fs::last_write_time(temp, fs::file_time_type::clock::now() - std::chrono::minutes(11));
+    loaded = pcb::load_records(out(), true);
     EXPECT_EQ(loaded.size(), 1u);
-    EXPECT_FALSE(fs::exists(temp));
+    EXPECT_FALSE(fs::exists(temp));  // old: left by a killed writer
     EXPECT_TRUE(fs::exists(runs / "notes.txt"));
 }
 

@@ -1,0 +1,118 @@
+// Run claims (harness/claims.hpp): one process per run when several share a results folder, and
+// stale claims (a dead process, another host's claim past its age, a half-written claim) taken
+// over; then two real `pcbench run` processes on one folder computing every run exactly once.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <regex>
+#include <string>
+
+#include "harness/claims.hpp"
+#include "harness/provenance.hpp"
+#include "test_util.hpp"
+
+namespace pcb {
+namespace {
+
+namespace fs = std::filesystem;
+using test::TempDir;
+using test::write_text;
+
+void age(const std::string& path, int minutes) {
+    fs::last_write_time(path, fs::file_time_type::clock::now() - std::chrono::minutes(minutes));
+}
+
+long dead_pid() {  // a child that has exited and been reaped
+    const pid_t child = fork();
+    if (child == 0) _exit(0);
+    int status = 0;
+    waitpid(child, &status, 0);
+    return child;
+}
+
+TEST(Claims, OneHolderAtATime) {
+    TempDir dir;
+    RunClaims a(dir.path), b(dir.path);
+    EXPECT_TRUE(a.try_claim("r1"));
+    EXPECT_FALSE(b.try_claim("r1"));  // held by a live process (this one)
+    ClaimHolder h;
+    ASSERT_TRUE(a.holder("r1", h));
+    EXPECT_EQ(h.pid, static_cast<long>(getpid()));
+    EXPECT_EQ(h.host, host_name());
+    EXPECT_TRUE(b.try_claim("r2"));
+    a.release("r1");
+    EXPECT_FALSE(a.holder("r1", h));
+    EXPECT_TRUE(b.try_claim("r1"));
+}
+
+TEST(Claims, StaleClaimsAreTakenOver) {
+    TempDir dir;
+    RunClaims claims(dir.path, /*stale_after_s=*/3600);
+    const std::string folder = dir.path + "/claims/";
+    write_text(folder + "dead", std::to_string(dead_pid()) + " " + host_name() + " t\n");
+    EXPECT_TRUE(claims.try_claim("dead"));  // its process is gone
+    write_text(folder + "far", "123 another-host 2026-01-01T00:00:00Z\n");
+    EXPECT_FALSE(claims.try_claim("far"));  // cannot be checked, and young
+    age(folder + "far", 61 * 60);
+    EXPECT_TRUE(claims.try_claim("far"));  // older than stale_after_s
+    write_text(folder + "half", "");
+    EXPECT_FALSE(claims.try_claim("half"));  // maybe being written right now
+    age(folder + "half", 2);
+    EXPECT_TRUE(claims.try_claim("half"));  // a killed writer's
+    ClaimHolder h;
+    for (const char* id : {"dead", "far", "half"}) {
+        ASSERT_TRUE(claims.holder(id, h)) << id;
+        EXPECT_EQ(h.pid, static_cast<long>(getpid())) << id;
+    }
+}
+
+std::string text_of(const std::string& path) {
+    std::ifstream in(path);
+    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+int count_of(const std::string& summary, const std::string& what) {
+    std::smatch m;
+    if (!std::regex_search(summary, m, std::regex("([0-9]+) " + what))) return -1;
+    return std::stoi(m[1]);
+}
+
+// Two `pcbench run` processes started together on one folder: both succeed, every run has its
+// record, the two computed 24 runs between them (each exactly once), and no claim is left.
+TEST(Claims, TwoProcessesShareOneFolder) {
+    TempDir dir;
+    const std::string manifest = dir.file("m.json");
+    write_text(manifest, R"({
+      "name": "shared", "seed": 3,
+      "dataset": {"generator": "mesh_sample", "params": {"points": 200, "gt_points": 200}},
+      "stages": {"f": [{"method": "external_filter",
+                        "params": {"command": "sleep 0.2 && cp {input} {output} # {k}",
+                                   "output_format": "ply"},
+                        "grid": {"k": [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12,
+                                       13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24]}}]},
+      "metrics": ["points_out"]
+    })");
+    const std::string out = dir.file("out");
+    const int a =
+        test::spawn_command({PCB_CLI, "run", manifest, "--out", out, "-q"}, dir.file("a.log"));
+    const int b =
+        test::spawn_command({PCB_CLI, "run", manifest, "--out", out, "-q"}, dir.file("b.log"));
+    int sa = 0, sb = 0;
+    waitpid(a, &sa, 0);
+    waitpid(b, &sb, 0);
+    const std::string la = text_of(dir.file("a.log"));
+    const std::string lb = text_of(dir.file("b.log"));
+    ASSERT_TRUE(WIFEXITED(sa) && WEXITSTATUS(sa) == 0) << la;
+    ASSERT_TRUE(WIFEXITED(sb) && WEXITSTATUS(sb) == 0) << lb;
+    EXPECT_EQ(count_of(la, "ok,") + count_of(lb, "ok,"), 24) << la << lb;
+    EXPECT_EQ(test::list_files(out + "/runs").size(), 24u);
+    EXPECT_TRUE(fs::is_empty(out + "/claims"));
+}
+
+}  // namespace
+}  // namespace pcb
