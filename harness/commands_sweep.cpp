@@ -1,4 +1,6 @@
 // plan, run, report, compare.
+#include <atomic>
+#include <csignal>
 #include <filesystem>
 #include <iostream>
 
@@ -54,6 +56,24 @@ void collect(const std::string& dir, const Plan& p) {
     write_runs_csv((fs::path(dir) / "runs.csv").string(), p, plan_records(p, load_records(dir)));
 }
 
+// SIGINT / SIGTERM during a sweep: the first asks the runner to start no further run (the runs in
+// flight finish and are stored); the handler then resets, so a second signal ends the process.
+std::atomic<bool> g_stop{false};
+std::atomic<int> g_signal{0};
+void on_stop_signal(int sig) {
+    g_signal.store(sig);
+    g_stop.store(true);
+}
+
+void install_stop_handlers() {
+    struct sigaction sa {};
+    sa.sa_handler = on_stop_signal;
+    sigemptyset(&sa.sa_mask);
+    sa.sa_flags = SA_RESETHAND;
+    sigaction(SIGINT, &sa, nullptr);
+    sigaction(SIGTERM, &sa, nullptr);
+}
+
 }  // namespace
 
 int run(const RunArgs& a) {
@@ -65,12 +85,21 @@ int run(const RunArgs& a) {
     opt.resume = !a.no_resume;
     opt.progress = !a.quiet;
     parse_shard(a.shard, opt);
+    install_stop_handlers();
+    opt.stop = &g_stop;
     const RunSummary s = run_plan(p, opt);
     collect(opt.out_dir, p);
     std::cerr << "pcbench: " << s.planned << " runs planned, " << s.in_shard << " in this shard, "
               << s.skipped << " already ok, " << s.elsewhere << " run by another process, " << s.ok
               << " ok, " << s.failed << " failed; records in " << runs_dir(opt.out_dir)
               << ", summary in " << (fs::path(opt.out_dir) / "runs.csv").string() << "\n";
+    if (s.not_started > 0 || g_stop.load()) {
+        const int sig = g_signal.load();
+        std::cerr << "pcbench: stopped by " << (sig == SIGINT ? "SIGINT" : "SIGTERM") << ": "
+                  << s.not_started << " runs not started (the runs in flight finished and are "
+                  << "stored); run the same command again to complete the sweep\n";
+        return 128 + (sig == 0 ? SIGTERM : sig);
+    }
     return s.failed > 0 ? 1 : 0;
 }
 

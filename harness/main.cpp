@@ -1,5 +1,6 @@
 // pcbench: regenerate point-cloud research tables from a JSON manifest.
-// Exit status: 0 success; 1 a run failed, a regression, or an error; 2 an invalid manifest.
+// Exit status: 0 success; 1 a run failed, a regression, or an error; 2 an invalid manifest;
+// 130 / 143 a sweep stopped by SIGINT / SIGTERM (the runs in flight were stored).
 #include <CLI/CLI.hpp>
 #include <iostream>
 
@@ -9,7 +10,8 @@
 int main(int argc, char** argv) {
     CLI::App app{
         "pcbench: regenerate point-cloud research tables from a JSON manifest.\n"
-        "Exit status: 0 ok; 1 failed runs, regressions or errors; 2 invalid manifest."};
+        "Exit status: 0 ok; 1 failed runs, regressions or errors; 2 invalid manifest; 130/143 a "
+        "sweep stopped by SIGINT/SIGTERM (rerun to complete it)."};
     app.require_subcommand(1);
     app.set_help_all_flag("--help-all", "help for every subcommand");
 

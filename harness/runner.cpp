@@ -50,6 +50,12 @@ RunSummary run_plan(const Plan& plan, const RunOptions& opt) {
     auto worker = [&] {
         for (size_t i = next++; i < todo.size(); i = next++) {
             const Run& run = *todo[i];
+            if (opt.stop && opt.stop->load()) {
+                release(run);
+                std::lock_guard<std::mutex> lock(count_mutex);
+                ++summary.not_started;
+                continue;
+            }
             // Another process sharing the folder has it, or finished it since we looked.
             const bool mine = claims.try_claim(run.run_id);
             if (!mine || (opt.resume && stored_ok(opt.out_dir, run.run_id))) {

@@ -6,6 +6,7 @@
 // execution.
 #pragma once
 
+#include <atomic>
 #include <string>
 
 #include "harness/manifest.hpp"
@@ -20,6 +21,9 @@ struct RunOptions {
     int shard_count = 1;
     bool resume = true;    // skip run ids already stored with status ok
     bool progress = true;  // progress on stderr (a live line on a terminal, plain lines else)
+    /// When set and it becomes true (SIGINT/SIGTERM), no further run starts; the runs in flight
+    /// finish and are stored, so a rerun completes the sweep.
+    const std::atomic<bool>* stop = nullptr;
 };
 
 struct RunSummary {
@@ -28,6 +32,7 @@ struct RunSummary {
     size_t skipped = 0;    // already stored as ok
     size_t elsewhere = 0;  // claimed by another process sharing the folder (harness/claims.hpp)
     size_t ok = 0, failed = 0;
+    size_t not_started = 0;  // left when `stop` was raised
 };
 
 RunSummary run_plan(const Plan& plan, const RunOptions& options);

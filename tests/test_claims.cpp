@@ -2,6 +2,7 @@
 // stale claims (a dead process, another host's claim past its age, a half-written claim) taken
 // over; then two real `pcbench run` processes on one folder computing every run exactly once.
 #include <gtest/gtest.h>
+#include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -11,6 +12,7 @@
 #include <iterator>
 #include <regex>
 #include <string>
+#include <thread>
 
 #include "harness/claims.hpp"
 #include "harness/provenance.hpp"
@@ -112,6 +114,41 @@ TEST(Claims, TwoProcessesShareOneFolder) {
     EXPECT_EQ(count_of(la, "ok,") + count_of(lb, "ok,"), 24) << la << lb;
     EXPECT_EQ(test::list_files(out + "/runs").size(), 24u);
     EXPECT_TRUE(fs::is_empty(out + "/claims"));
+}
+
+// SIGTERM mid-sweep: the process stops starting runs, the ones in flight finish and are stored
+// (no half record, no claim left), it exits 143 saying so, and a rerun completes the sweep.
+TEST(Claims, SigtermStopsCleanlyAndARerunCompletes) {
+    TempDir dir;
+    const std::string manifest = dir.file("m.json");
+    write_text(manifest, R"({
+      "name": "stop", "seed": 3,
+      "dataset": {"generator": "mesh_sample", "params": {"points": 200, "gt_points": 200}},
+      "stages": {"f": [{"method": "external_filter",
+                        "params": {"command": "sleep 0.3 && cp {input} {output} # {k}",
+                                   "output_format": "ply"},
+                        "grid": {"k": [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16]}}]},
+      "metrics": ["points_out"]
+    })");
+    const std::string out = dir.file("out");
+    const int pid =
+        test::spawn_command({PCB_CLI, "run", manifest, "--out", out, "-q"}, dir.file("a.log"));
+    std::this_thread::sleep_for(std::chrono::milliseconds(1200));
+    kill(pid, SIGTERM);
+    int status = 0;
+    waitpid(pid, &status, 0);
+    const std::string log = text_of(dir.file("a.log"));
+    ASSERT_TRUE(WIFEXITED(status)) << log;
+    EXPECT_EQ(WEXITSTATUS(status), 143) << log;
+    EXPECT_NE(log.find("stopped by SIGTERM"), std::string::npos) << log;
+    const size_t stored = test::list_files(out + "/runs").size();
+    EXPECT_GT(stored, 0u) << log;
+    EXPECT_LT(stored, 16u) << log;
+    EXPECT_TRUE(fs::is_empty(out + "/claims"));
+    const test::CommandResult again = test::run_command({PCB_CLI, "run", manifest, "--out", out});
+    EXPECT_EQ(again.status, 0) << again.err;
+    EXPECT_EQ(count_of(again.err, "already ok,"), static_cast<int>(stored)) << again.err;
+    EXPECT_EQ(test::list_files(out + "/runs").size(), 16u);
 }
 
 }  // namespace
