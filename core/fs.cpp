@@ -4,7 +4,9 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -27,8 +29,11 @@ void atomic_write(const std::string& path, const std::function<void(std::ostream
     const std::string tmp = path + ".tmp-" + std::to_string(::getpid()) + "-" +
                             std::to_string(temp_counter.fetch_add(1));
     try {
+        errno = 0;
         std::ofstream out(tmp, binary ? std::ios::binary | std::ios::trunc : std::ios::trunc);
-        if (!out) throw Error(path + ": cannot open '" + tmp + "' for writing");
+        if (!out)
+            throw Error(path + ": cannot open '" + tmp + "' for writing" +
+                        (errno != 0 ? std::string(": ") + std::strerror(errno) : std::string()));
         fill(out);
         out.flush();
         if (!out) throw Error(path + ": write failed (disk full?)");

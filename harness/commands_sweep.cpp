@@ -88,11 +88,24 @@ int run(const RunArgs& a) {
     install_stop_handlers();
     opt.stop = &g_stop;
     const RunSummary s = run_plan(p, opt);
-    collect(opt.out_dir, p);
+    std::string collect_error;  // e.g. disk full: the records stay, the summary can be redone
+    try {
+        collect(opt.out_dir, p);
+    } catch (const std::exception& e) {
+        collect_error = e.what();
+    }
     std::cerr << "pcbench: " << s.planned << " runs planned, " << s.in_shard << " in this shard, "
               << s.skipped << " already ok, " << s.elsewhere << " run by another process, " << s.ok
               << " ok, " << s.failed << " failed; records in " << runs_dir(opt.out_dir)
               << ", summary in " << (fs::path(opt.out_dir) / "runs.csv").string() << "\n";
+    if (s.unstored > 0)
+        std::cerr << "pcbench: " << s.unstored
+                  << " runs were computed but not stored (first: " << s.store_error
+                  << "); make room in " << opt.out_dir
+                  << " and run the same command again: the stored runs are kept\n";
+    if (!collect_error.empty())
+        std::cerr << "pcbench: cannot write the summary runs.csv (" << collect_error
+                  << "); `pcbench report " << opt.out_dir << "` writes it again\n";
     if (s.not_started > 0 || g_stop.load()) {
         const int sig = g_signal.load();
         std::cerr << "pcbench: stopped by " << (sig == SIGINT ? "SIGINT" : "SIGTERM") << ": "
@@ -100,7 +113,7 @@ int run(const RunArgs& a) {
                   << "stored); run the same command again to complete the sweep\n";
         return 128 + (sig == 0 ? SIGTERM : sig);
     }
-    return s.failed > 0 ? 1 : 0;
+    return s.failed > 0 || !collect_error.empty() ? 1 : 0;
 }
 
 int report(const std::string& dir, const std::string& formats) {

@@ -78,6 +78,8 @@ RunSummary run_plan(const Plan& plan, const RunOptions& opt) {
             } catch (const std::exception& e) {  // e.g. disk full: this run is lost, not the sweep
                 ok = false;
                 error = std::string("cannot store the record: ") + e.what();
+                std::lock_guard<std::mutex> lock(count_mutex);
+                if (summary.unstored++ == 0) summary.store_error = error;
             }
             claims.release(run.run_id);
             {

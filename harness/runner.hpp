@@ -32,7 +32,9 @@ struct RunSummary {
     size_t skipped = 0;    // already stored as ok
     size_t elsewhere = 0;  // claimed by another process sharing the folder (harness/claims.hpp)
     size_t ok = 0, failed = 0;
-    size_t not_started = 0;  // left when `stop` was raised
+    size_t not_started = 0;   // left when `stop` was raised
+    size_t unstored = 0;      // computed, but their record could not be written (disk full, ...)
+    std::string store_error;  // the first such error
 };
 
 RunSummary run_plan(const Plan& plan, const RunOptions& options);
