@@ -116,8 +116,9 @@ TEST(Claims, TwoProcessesShareOneFolder) {
     EXPECT_TRUE(fs::is_empty(out + "/claims"));
 }
 
-// SIGTERM mid-sweep: the process stops starting runs, the ones in flight finish and are stored
-// (no half record, no claim left), it exits 143 saying so, and a rerun completes the sweep.
+// SIGTERM mid-sweep (sent once the first record is stored): the process stops starting runs, the
+// ones in flight finish and are stored (no half record, no claim left), it exits 143 saying so, and
+// a rerun completes the sweep.
 TEST(Claims, SigtermStopsCleanlyAndARerunCompletes) {
     TempDir dir;
     const std::string manifest = dir.file("m.json");
@@ -133,7 +134,11 @@ TEST(Claims, SigtermStopsCleanlyAndARerunCompletes) {
     const std::string out = dir.file("out");
     const int pid =
         test::spawn_command({PCB_CLI, "run", manifest, "--out", out, "-q"}, dir.file("a.log"));
-    std::this_thread::sleep_for(std::chrono::milliseconds(1200));
+    // Signal once the first record is stored (however loaded the machine is).
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+    while (std::chrono::steady_clock::now() < deadline &&
+           (!fs::exists(out + "/runs") || test::list_files(out + "/runs").empty()))
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
     kill(pid, SIGTERM);
     int status = 0;
     waitpid(pid, &status, 0);
