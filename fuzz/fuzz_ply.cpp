@@ -1,18 +1,11 @@
-// libFuzzer target: the .ply reader (core/io.hpp).
-#include "core/io.hpp"
+// libFuzzer target: the .ply reader (core/io.hpp), as a cloud with both non-finite policies and
+// as a mesh.
 #include "fuzz_util.hpp"
 
-using namespace pcb;
-
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-    const std::string path = fuzz::write_input(data, size, "in.ply");
-    {
-        ReadOptions drop;
-        drop.non_finite = NonFinitePolicy::drop;
-        fuzz::expect_value_or_error([&] { read_cloud(path); });
-        fuzz::expect_value_or_error([&] { read_cloud(path, drop); });
-        fuzz::expect_value_or_error([&] { read_mesh(path); });
-    }
+    pcb::fuzz::read_cloud_both_ways(data, size, "in.ply");
+    const std::string path = pcb::fuzz::write_input(data, size, "mesh.ply");
+    pcb::fuzz::expect_value_or_error([&] { pcb::read_mesh(path); });
     std::remove(path.c_str());
     return 0;
 }

@@ -12,6 +12,7 @@
 #include <string>
 
 #include "core/error.hpp"
+#include "core/io.hpp"
 
 namespace pcb::fuzz {
 
@@ -33,6 +34,16 @@ void expect_value_or_error(Read&& read) {
         read();
     } catch (const Error&) {
     }
+}
+
+/// The cloud reader of `name`'s extension on the input, with both non-finite policies.
+inline void read_cloud_both_ways(const uint8_t* data, size_t size, const std::string& name) {
+    const std::string path = write_input(data, size, name);
+    ReadOptions drop;
+    drop.non_finite = NonFinitePolicy::drop;
+    expect_value_or_error([&] { read_cloud(path); });
+    expect_value_or_error([&] { read_cloud(path, drop); });
+    std::remove(path.c_str());
 }
 
 }  // namespace pcb::fuzz

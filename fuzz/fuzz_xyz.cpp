@@ -1,17 +1,7 @@
-// libFuzzer target: the .xyz reader (core/io.hpp).
-#include "core/io.hpp"
+// libFuzzer target: the .xyz reader (core/io.hpp), with both non-finite policies.
 #include "fuzz_util.hpp"
 
-using namespace pcb;
-
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-    const std::string path = fuzz::write_input(data, size, "in.xyz");
-    {
-        ReadOptions drop;
-        drop.non_finite = NonFinitePolicy::drop;
-        fuzz::expect_value_or_error([&] { read_cloud(path); });
-        fuzz::expect_value_or_error([&] { read_cloud(path, drop); });
-    }
-    std::remove(path.c_str());
+    pcb::fuzz::read_cloud_both_ways(data, size, "in.xyz");
     return 0;
 }

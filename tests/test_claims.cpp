@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <nlohmann/json.hpp>
 #include <regex>
 #include <string>
 #include <thread>
@@ -78,6 +79,27 @@ std::string text_of(const std::string& path) {
     return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
 }
 
+// A manifest of `runs` runs of an external filter that sleeps `sleep_s` and copies its input.
+std::string sleepy_manifest(int runs, double sleep_s) {
+    nlohmann::json k = nlohmann::json::array();
+    for (int i = 1; i <= runs; ++i) k.push_back(i);
+    nlohmann::json m = {
+        {"name", "sleepy"},
+        {"seed", 3},
+        {"dataset",
+         {{"generator", "mesh_sample"}, {"params", {{"points", 200}, {"gt_points", 200}}}}},
+        {"stages",
+         {{"f",
+           {{{"method", "external_filter"},
+             {"params",
+              {{"command",
+                "sleep " + nlohmann::json(sleep_s).dump() + " && cp {input} {output} # {k}"},
+               {"output_format", "ply"}}},
+             {"grid", {{"k", k}}}}}}}},
+        {"metrics", {"points_out"}}};
+    return m.dump(2);
+}
+
 int count_of(const std::string& summary, const std::string& what) {
     std::smatch m;
     if (!std::regex_search(summary, m, std::regex("([0-9]+) " + what))) return -1;
@@ -89,16 +111,7 @@ int count_of(const std::string& summary, const std::string& what) {
 TEST(Claims, TwoProcessesShareOneFolder) {
     TempDir dir;
     const std::string manifest = dir.file("m.json");
-    write_text(manifest, R"({
-      "name": "shared", "seed": 3,
-      "dataset": {"generator": "mesh_sample", "params": {"points": 200, "gt_points": 200}},
-      "stages": {"f": [{"method": "external_filter",
-                        "params": {"command": "sleep 0.2 && cp {input} {output} # {k}",
-                                   "output_format": "ply"},
-                        "grid": {"k": [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12,
-                                       13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24]}}]},
-      "metrics": ["points_out"]
-    })");
+    write_text(manifest, sleepy_manifest(24, 0.2));
     const std::string out = dir.file("out");
     const int a =
         test::spawn_command({PCB_CLI, "run", manifest, "--out", out, "-q"}, dir.file("a.log"));
@@ -122,15 +135,7 @@ TEST(Claims, TwoProcessesShareOneFolder) {
 TEST(Claims, SigtermStopsCleanlyAndARerunCompletes) {
     TempDir dir;
     const std::string manifest = dir.file("m.json");
-    write_text(manifest, R"({
-      "name": "stop", "seed": 3,
-      "dataset": {"generator": "mesh_sample", "params": {"points": 200, "gt_points": 200}},
-      "stages": {"f": [{"method": "external_filter",
-                        "params": {"command": "sleep 0.3 && cp {input} {output} # {k}",
-                                   "output_format": "ply"},
-                        "grid": {"k": [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16]}}]},
-      "metrics": ["points_out"]
-    })");
+    write_text(manifest, sleepy_manifest(16, 0.3));
     const std::string out = dir.file("out");
     const int pid =
         test::spawn_command({PCB_CLI, "run", manifest, "--out", out, "-q"}, dir.file("a.log"));
