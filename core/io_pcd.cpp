@@ -95,7 +95,6 @@ std::vector<double> header_numbers(const std::vector<std::string_view>& tok) {
 // FIELDS, SIZE, TYPE and COUNT agree and hold sane values, WIDTH x HEIGHT = POINTS, ascii data
 // does not claim far more than the file can hold (>= 2 characters a value), binary data holds
 // every point, compressed data decompresses to exactly points x point size and lies in the file.
-// DATA's kind is PCL's prefix rule: "binary_compressed..." before "binary...", else ascii.
 void check_header_against_file(const std::string& path, uintmax_t file_size) {
     std::ifstream in(path, std::ios::binary);
     std::string line, data_kind;
@@ -114,10 +113,13 @@ void check_header_against_file(const std::string& path, uintmax_t file_size) {
         const std::vector<double> v = header_numbers(tok);
         const std::string_view key = tok[0];
         if (key.substr(0, 4) == "DATA") {
-            const std::string_view kind = tok.size() > 1 ? tok[1] : std::string_view();
-            data_kind = kind.substr(0, 17) == "binary_compressed" ? "binary_compressed"
-                        : kind.substr(0, 6) == "binary"           ? "binary"
-                                                                  : "ascii";
+            // Exactly "DATA ascii|binary|binary_compressed": PCL's own reading of other DATA
+            // lines ("DATA binary_compr 0" followed by more header lines) made it take sizes
+            // from header text and allocate gigabytes (found by fuzz/fuzz_pcd).
+            if (key != "DATA" || tok.size() != 2 ||
+                (tok[1] != "ascii" && tok[1] != "binary" && tok[1] != "binary_compressed"))
+                fail("expected 'DATA ascii', 'DATA binary' or 'DATA binary_compressed'");
+            data_kind = std::string(tok[1]);
             break;
         }
         if (key == "FIELDS") fields = tok.size() - 1;
