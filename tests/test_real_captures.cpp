@@ -67,8 +67,12 @@ size_t finite_points_by_hand(const std::string& path, size_t& total) {
     EXPECT_NE(data, std::string::npos) << path;
     std::istringstream header(file.substr(0, data));
     for (std::string line; std::getline(header, line);) {
-        if (line.rfind("FIELDS", 0) == 0) EXPECT_EQ(line.substr(0, 14), "FIELDS x y z r") << path;
-        if (line.rfind("SIZE", 0) == 0) EXPECT_EQ(line, "SIZE 4 4 4 4") << path;
+        if (line.rfind("FIELDS", 0) == 0) {
+            EXPECT_EQ(line.substr(0, 14), "FIELDS x y z r") << path;
+        }
+        if (line.rfind("SIZE", 0) == 0) {
+            EXPECT_EQ(line, "SIZE 4 4 4 4") << path;
+        }
         if (line.rfind("POINTS", 0) == 0) total = std::stoul(line.substr(7));
     }
     const auto* p = reinterpret_cast<const uint8_t*>(file.data()) + data + marker.size();
