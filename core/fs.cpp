@@ -6,6 +6,7 @@
 #include <atomic>
 #include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -68,6 +69,32 @@ std::string lower_extension(const std::string& path) {
     std::transform(ext.begin(), ext.end(), ext.begin(),
                    [](unsigned char c) { return std::tolower(c); });
     return ext;
+}
+
+std::string repository_root() {
+    if (const char* env = std::getenv("PCB_REPO_ROOT"); env && *env) return env;
+    std::error_code ec;
+    fs::path dir = fs::read_symlink("/proc/self/exe", ec).parent_path();
+    for (; !ec && !dir.empty(); dir = dir.parent_path()) {
+        if (fs::is_regular_file(dir / "experiments" / "quickstart.json", ec) &&
+            fs::is_regular_file(dir / "harness" / "main.cpp", ec))
+            return dir.string();
+        if (dir == dir.root_path()) break;
+    }
+    return "";
+}
+
+bool is_inside(const std::string& path, const std::string& dir) {
+    std::error_code ec;
+    const fs::path p = fs::weakly_canonical(fs::absolute(path), ec);
+    const fs::path d = fs::weakly_canonical(fs::absolute(dir), ec);
+    if (ec || d.empty()) return false;
+    auto pi = p.begin();
+    for (auto di = d.begin(); di != d.end(); ++di, ++pi) {
+        if (di->empty()) continue;  // a trailing separator
+        if (pi == p.end() || *pi != *di) return false;
+    }
+    return true;
 }
 
 }  // namespace pcb

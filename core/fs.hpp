@@ -26,4 +26,14 @@ bool is_atomic_temp_name(const std::string& name);
 /// Lower-cased extension with the dot (".ply"), or "" when none.
 std::string lower_extension(const std::string& path);
 
+/// The pcbench source tree this binary belongs to, found whatever the working directory:
+/// $PCB_REPO_ROOT when set, else the nearest folder above the running executable that holds
+/// experiments/quickstart.json and harness/main.cpp (build/pcbench, build/tests/pcb_tests);
+/// "" when there is none (an installed binary).
+std::string repository_root();
+
+/// Whether `path` lies inside folder `dir` (both made absolute and normalised, symlinks
+/// resolved where they exist).
+bool is_inside(const std::string& path, const std::string& dir);
+
 }  // namespace pcb

@@ -159,6 +159,11 @@ ParamSpec param(std::string name, const char* def, Constraint c, std::string doc
     return {std::move(name), ParamType::string, std::string(def), std::move(c), std::move(doc), ""};
 }
 
+ParamSpec names_files(ParamSpec spec, ParamContent content) {
+    spec.content = content;
+    return spec;
+}
+
 ParamSpec extra_params(std::string doc) {
     return {"*", ParamType::scalar, json(), any(), std::move(doc), ""};
 }

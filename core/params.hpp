@@ -41,6 +41,12 @@ Constraint one_of(std::vector<std::string> choices);
 /// mesh name").
 Constraint one_of_lazy(std::function<std::vector<std::string>()> choices, std::string what);
 
+/// Whether a string parameter names files whose content enters the run id (harness/
+/// content_files.hpp): a shell `command` (its words that name a file under the repository or the
+/// manifest's folder: scripts, models; not system programs) or a comma-separated `file_list`
+/// (each must exist).
+enum class ParamContent { none, command, file_list };
+
 struct ParamSpec {
     std::string name;
     ParamType type = ParamType::real;
@@ -48,6 +54,7 @@ struct ParamSpec {
     Constraint constraint;
     std::string doc;
     std::string unit;  // "m", "deg", "points", "" when unitless
+    ParamContent content = ParamContent::none;
 
     /// Checks and normalises one value (an integer given for a real becomes a real; a real with
     /// an integral value given for an integer becomes an integer). Returns an empty string when
@@ -62,6 +69,10 @@ ParamSpec param(std::string name, const char* def, Constraint c, std::string doc
 /// A string default needs a constraint (any() for free text): without this, the literal would
 /// silently convert to the bool overload.
 ParamSpec param(std::string name, const char* def, std::string doc) = delete;
+
+/// `spec` marked as naming files (ParamContent), e.g. `names_files(param("command", ...),
+/// ParamContent::command)`.
+ParamSpec names_files(ParamSpec spec, ParamContent content);
 
 /// The wildcard spec, named "*": a method whose spec list holds it accepts parameters of any
 /// other name that is an identifier ([A-Za-z_][A-Za-z0-9_]*) with a scalar value (bool, int,

@@ -14,9 +14,13 @@ int plan(const std::string& manifest, bool as_json);
 struct RunArgs {
     std::string manifest, out, shard;
     int jobs = 1, threads = 1;
-    bool no_resume = false, quiet = false;
+    bool no_resume = false, quiet = false, keep_outputs = false;
 };
 int run(const RunArgs& args);
+/// `pcbench rescore DIR [--manifest M]`: the metrics that DIR's stored ok runs lack (of M, saved
+/// as DIR's manifest, else of DIR/manifest.json) computed and merged; nothing new is run.
+/// `args.out` is DIR, `args.manifest` M or empty.
+int rescore(const RunArgs& args);
 int report(const std::string& dir, const std::string& formats);
 int compare(const std::string& dir, const std::string& baseline, const std::string& write_baseline);
 /// `non_finite`: the read policy of INPUT, "reject" or "drop".

@@ -76,14 +76,18 @@ void install_stop_handlers() {
 
 }  // namespace
 
-int run(const RunArgs& a) {
-    const Plan p = load_plan(a.manifest);
+namespace {
+
+// Runs (or rescores) `p` into a.out and prints what happened; the exit status of `run`.
+int sweep(const Plan& p, const RunArgs& a, bool rescore_only) {
     RunOptions opt;
     opt.out_dir = a.out.empty() ? "results/" + p.name : a.out;
     opt.jobs = a.jobs;
     opt.threads = a.threads;
     opt.resume = !a.no_resume;
     opt.progress = !a.quiet;
+    opt.keep_outputs = a.keep_outputs;
+    opt.rescore_only = rescore_only;
     parse_shard(a.shard, opt);
     install_stop_handlers();
     opt.stop = &g_stop;
@@ -95,8 +99,11 @@ int run(const RunArgs& a) {
         collect_error = e.what();
     }
     std::cerr << "pcbench: " << s.planned << " runs planned, " << s.in_shard << " in this shard, "
-              << s.skipped << " already ok, " << s.elsewhere << " run by another process, " << s.ok
-              << " ok, " << s.failed << " failed; records in " << runs_dir(opt.out_dir)
+              << s.skipped << " already ok, " << s.elsewhere << " run by another process, ";
+    if (s.rescored > 0 || rescore_only)
+        std::cerr << s.rescored << " rescored (the metrics they lacked computed), ";
+    if (rescore_only) std::cerr << s.unrun << " not stored as ok (`pcbench run` runs them), ";
+    std::cerr << s.ok << " ok, " << s.failed << " failed; records in " << runs_dir(opt.out_dir)
               << ", summary in " << (fs::path(opt.out_dir) / "runs.csv").string() << "\n";
     if (s.unstored > 0)
         std::cerr << "pcbench: " << s.unstored
@@ -114,6 +121,16 @@ int run(const RunArgs& a) {
         return 128 + (sig == 0 ? SIGTERM : sig);
     }
     return s.failed > 0 || !collect_error.empty() ? 1 : 0;
+}
+
+}  // namespace
+
+int run(const RunArgs& a) { return sweep(load_plan(a.manifest), a, false); }
+
+int rescore(const RunArgs& a) {
+    if (!fs::exists(fs::path(a.out) / "manifest.json"))
+        throw Error(a.out + ": no manifest.json here; is this a folder written by `pcbench run`?");
+    return sweep(a.manifest.empty() ? load_stored_plan(a.out) : load_plan(a.manifest), a, true);
 }
 
 int report(const std::string& dir, const std::string& formats) {

@@ -3,6 +3,7 @@
 #include "core/process.hpp"
 #include "core/stopwatch.hpp"
 #include "harness/dataset_cache.hpp"
+#include "harness/outputs.hpp"
 #include "harness/pipeline.hpp"
 #include "harness/provenance.hpp"
 #include "harness/store.hpp"
@@ -29,20 +30,14 @@ ojson base_record(const Plan& plan, const Run& run) {
     return r;
 }
 
-}  // namespace
-
-ojson execute_run(const Plan& plan, const Run& run, int threads, DatasetCache& cache,
-                  StageCache* stages) {
-    const std::string start = utc_now_iso();
-    ojson record = base_record(plan, run);
+// Runs `body`; a failing method or metric becomes the record's status and error. An external
+// method's command (methods/external) keeps what it printed; a timeout has its own status
+// (rerun on resume like any status other than ok).
+template <class Body>
+void recording_failure(ojson& record, Body body) {
     try {
-        const auto t0 = Clock::now();
-        std::shared_ptr<const DatasetItem> item = cache.get(run);
-        record["timings_s"]["dataset"] = seconds_since(t0);
-        run_pipeline(plan, run, *item, threads, record, stages);
+        body();
     } catch (const ProcessError& e) {
-        // An external method's command (methods/external): what it printed goes into the record;
-        // a timeout has its own status (rerun on resume like any status other than ok).
         record["status"] = e.timed_out() ? "timeout" : "failed";
         record["error"] = e.what();
         record["process"] = {{"command", e.command()},    {"exit_status", e.exit_status()},
@@ -52,13 +47,59 @@ ojson execute_run(const Plan& plan, const Run& run, int threads, DatasetCache& c
         record["status"] = "failed";
         record["error"] = e.what();
     }
-    record["provenance"] = provenance(threads, run.seed, start, utc_now_iso());
+}
+
+}  // namespace
+
+ojson execute_run(const Plan& plan, const Run& run, const ExecOptions& opt, DatasetCache& cache,
+                  StageCache* stages) {
+    const std::string start = utc_now_iso();
+    ojson record = base_record(plan, run);
+    recording_failure(record, [&] {
+        const auto t0 = Clock::now();
+        std::shared_ptr<const DatasetItem> item = cache.get(run);
+        record["timings_s"]["dataset"] = seconds_since(t0);
+        const ChainOutputs out = run_chain(run, *item, opt.threads, record, stages);
+        score(run, *item, out, opt.threads, all_metrics(plan), record);
+        if (opt.keep_outputs) record["outputs"] = store_outputs(opt.out_dir, out);
+    });
+    record["provenance"] = provenance(opt.threads, run.seed, start, utc_now_iso());
     return record;
 }
 
 ojson execute_run(const Plan& plan, const Run& run, int threads) {
     DatasetCache cache({&run});
-    return execute_run(plan, run, threads, cache);
+    ExecOptions opt;
+    opt.threads = threads;
+    return execute_run(plan, run, opt, cache);
+}
+
+ojson rescore_run(const Plan& plan, const Run& run, ojson record, const ExecOptions& opt,
+                  DatasetCache& cache, StageCache* stages) {
+    const auto metrics = missing_metrics(plan, record);
+    if (metrics.empty()) return record;
+    ojson note = {{"at", utc_now_iso()}, {"metrics", ojson::array()}};
+    for (const MetricSpec* m : metrics) note["metrics"].push_back(m->name);
+    recording_failure(record, [&] {
+        std::shared_ptr<const DatasetItem> item = cache.get(run);
+        std::string why;
+        std::optional<ChainOutputs> out = load_outputs(opt.out_dir, record, why);
+        note["from"] = out ? "kept outputs" : "stages run again";
+        if (!out) {
+            note["why"] = why;
+            ojson scratch = {{"counts", ojson::object()}, {"timings_s", ojson::object()}};
+            out = run_chain(run, *item, opt.threads, scratch, stages);
+            // The stages' times a timing metric reads are the stored run's own.
+            for (auto& [stage, t] : out->stage_time_s)
+                if (record["timings_s"].contains(stage)) t = record["timings_s"][stage];
+            if (opt.keep_outputs) record["outputs"] = store_outputs(opt.out_dir, *out);
+        }
+        score(run, *item, *out, opt.threads, metrics, record);
+    });
+    if (record["status"] != "ok") record["error"] = "rescore: " + record["error"].get<std::string>();
+    if (!record.contains("rescored")) record["rescored"] = ojson::array();
+    record["rescored"].push_back(note);
+    return record;
 }
 
 }  // namespace pcb

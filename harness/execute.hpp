@@ -10,11 +10,26 @@ namespace pcb {
 class DatasetCache;
 class StageCache;
 
+struct ExecOptions {
+    int threads = 1;           // Context::threads of the stages and metrics
+    std::string out_dir;       // results folder: where --keep-outputs keeps the outputs
+    bool keep_outputs = false; // keep the chain's outputs (harness/outputs.hpp) in the record
+};
+
 /// The record of `run`, its item from `items`, and its cloud-stage and detector outputs from
 /// `stages` when given (harness/stage_cache.hpp; the record is the same either way).
-ojson execute_run(const Plan& plan, const Run& run, int threads, DatasetCache& items,
-                  StageCache* stages = nullptr);
+ojson execute_run(const Plan& plan, const Run& run, const ExecOptions& options,
+                  DatasetCache& items, StageCache* stages = nullptr);
 /// Same, with the run's own item cache and no stage cache.
 ojson execute_run(const Plan& plan, const Run& run, int threads);
+
+/// `stored` (a record of `run` with status ok) with the plan's metrics it lacks computed
+/// (pipeline.hpp missing_metrics): from its kept outputs when it has them (harness/outputs.hpp),
+/// else by running its stages again (their stored counts and timings are kept; the stages' times
+/// that a timing metric reads are the stored ones). Every value the record held stays as it
+/// was; "rescored" lists what was added and from where. A failure gives status failed with the
+/// error, so the run is run afresh on resume.
+ojson rescore_run(const Plan& plan, const Run& run, ojson stored, const ExecOptions& options,
+                  DatasetCache& items, StageCache* stages = nullptr);
 
 }  // namespace pcb

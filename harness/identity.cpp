@@ -23,10 +23,12 @@ std::string dataset_pair_key(const std::string& generator, int version, const Pa
 
 namespace {
 json stage_json(const StageConfig& s) {
-    return {{"stage", s.stage},
-            {"method", s.method},
-            {"version", s.info->version},
-            {"params", s.params.values()}};
+    json j = {{"stage", s.stage},
+              {"method", s.method},
+              {"version", s.info->version},
+              {"params", s.params.values()}};
+    if (!s.files.empty()) j["files"] = s.files;  // only methods that name files have the key
+    return j;
 }
 }  // namespace
 
@@ -39,17 +41,18 @@ std::string chain_key(const std::vector<StageConfig>& stages, size_t count) {
 }
 
 std::string run_id(const std::string& dataset_key, uint64_t manifest_seed,
-                   const std::vector<StageConfig>& stages, const std::vector<MetricSpec>& metrics) {
+                   const std::vector<StageConfig>& stages) {
     json canon = json::object();
     canon["dataset"] = json::parse(dataset_key);
     canon["seed"] = manifest_seed;
     canon["stages"] = json::array();
     for (const auto& s : stages) canon["stages"].push_back(stage_json(s));
-    canon["metrics"] = json::array();
-    for (const auto& m : metrics)
-        canon["metrics"].push_back(
-            {{"metric", m.name}, {"version", m.info->version}, {"params", m.params.values()}});
     return sha256_hex(canon.dump()).substr(0, 16);
+}
+
+std::string metric_entry(const MetricSpec& m) {
+    return json{{"metric", m.name}, {"version", m.info->version}, {"params", m.params.values()}}
+        .dump();
 }
 
 uint64_t data_seed(uint64_t manifest_seed, const std::string& key) {

@@ -4,9 +4,11 @@
 // - A dataset key is the canonical JSON of (generator, version, resolved params, item) — or of
 //   the two items of a pair of views. Equal keys = the same data.
 // - A run id is the first 16 hex digits of the SHA-256 of the canonical JSON of (dataset key,
-//   manifest seed, each stage's (stage, method, version, resolved params), each metric's
-//   (metric, version, resolved params)). Labels, the order of keys in the manifest and the
-//   position of the run in the plan do not enter it.
+//   manifest seed, each stage's (stage, method, version, resolved params, and for methods that
+//   name files — external commands' scripts, models — each file's SHA-256: StageConfig::files)).
+//   Labels, the order of keys in the manifest, the position of the run in the plan and the
+//   metrics do not enter it: adding a metric scores the stored runs again (rescore) rather than
+//   naming new runs. A record lists the metric entries (metric_entry) it was scored with.
 // - Data seeds come from the manifest seed and a single view's key, so a view has one seed in
 //   every run and every pair it is in. View B of an intrinsic pair (one item holding two views)
 //   derives its seed from A's.
@@ -40,7 +42,11 @@ std::string stage_chain_entry(const StageConfig& s);
 std::string chain_key(const std::vector<StageConfig>& stages, size_t count);
 
 std::string run_id(const std::string& dataset_key, uint64_t manifest_seed,
-                   const std::vector<StageConfig>& stages, const std::vector<MetricSpec>& metrics);
+                   const std::vector<StageConfig>& stages);
+/// The canonical JSON of one metric entry (metric, version, resolved params): a record's
+/// "metric_entries" lists those it holds the values of, so a new metric or a new version of
+/// one is computed for the stored runs and nothing else is.
+std::string metric_entry(const MetricSpec& m);
 /// Seed of the view (or item) named by `key`.
 uint64_t data_seed(uint64_t manifest_seed, const std::string& key);
 /// The run's own seed (Run::seed).

@@ -49,6 +49,29 @@ int main(int argc, char** argv) {
                     "I/N: run only shard I (0-based) of N, split by run id");
     run->add_flag("--no-resume", run_args.no_resume, "run again even the runs stored as ok");
     run->add_flag("--quiet,-q", run_args.quiet, "no progress output");
+    run->add_flag("--keep-outputs", run_args.keep_outputs,
+                  "keep what each run's metrics read (final clouds, keypoints, pose) under "
+                  "DIR/outputs, content-addressed, so a metric added later is computed from them "
+                  "without running the stages again");
+
+    pcb::cli::RunArgs rescore_args;
+    auto* rescore = app.add_subcommand(
+        "rescore",
+        "compute the metrics that stored runs lack (a metric added to the manifest) and nothing "
+        "else: from kept outputs (run --keep-outputs), else by running their stages again");
+    rescore->add_option("DIR", rescore_args.out, "results folder of `pcbench run`")->required();
+    rescore->add_option("--manifest", rescore_args.manifest,
+                        "manifest with the new metrics (saved as DIR's manifest; same experiment "
+                        "name); default DIR/manifest.json");
+    rescore->add_option("--jobs,-j", rescore_args.jobs, "runs in parallel")
+        ->capture_default_str()
+        ->check(CLI::PositiveNumber);
+    rescore->add_option("--threads", rescore_args.threads, "threads per run")
+        ->capture_default_str()
+        ->check(CLI::PositiveNumber);
+    rescore->add_flag("--keep-outputs", rescore_args.keep_outputs,
+                      "keep the outputs of the runs whose stages are run again");
+    rescore->add_flag("--quiet,-q", rescore_args.quiet, "no progress output");
 
     std::string dir, formats = "md,csv,tex";
     auto* report = app.add_subcommand("report", "write runs.csv and the manifest's tables");
@@ -132,6 +155,7 @@ int main(int argc, char** argv) {
         if (*list) return pcb::cli::list(what, list_format);
         if (*plan) return pcb::cli::plan(manifest, as_json);
         if (*run) return pcb::cli::run(run_args);
+        if (*rescore) return pcb::cli::rescore(rescore_args);
         if (*report) return pcb::cli::report(dir, formats);
         if (*compare) {
             if (baseline.empty() && write_baseline.empty())

@@ -1,8 +1,10 @@
 #include "harness/manifest.hpp"
 
+#include <filesystem>
 #include <set>
 
 #include "core/fs.hpp"
+#include "harness/content_files.hpp"
 #include "harness/expand.hpp"
 #include "harness/identity.hpp"
 #include "harness/labels.hpp"
@@ -129,12 +131,14 @@ json resolved_given(const Entry& e, const std::string& stage, const json& combo)
 ojson param_axes(const Params& p) { return ojson::parse(p.values().dump()); }
 
 StageConfig make_stage(const Entry& e, const std::string& stage, const json& combo,
-                       const std::string& file) {
+                       const std::string& file, const PlanOrigin& origin) {
     StageConfig c;
     c.stage = stage, c.method = e.name, c.pointer = e.pointer;
     c.info = Registry::get().method(e.name);
     c.params =
         resolve_params(c.info->params, resolved_given(e, stage, combo), file + ": " + e.pointer);
+    c.files = named_file_hashes(c.info->params, c.params, origin,
+                                file + ": " + e.pointer + "/params");
     ojson values = param_axes(c.params);
     values["method"] = c.method;
     c.label = e.raw.contains("label") ? fill_braces(e.raw["label"].get<std::string>(), values,
@@ -232,7 +236,7 @@ void add_run(Plan& plan, const DatasetConfig& d, const std::vector<StageConfig>&
     r.index = plan.runs.size();
     r.dataset = d;
     r.stages = stages;
-    r.run_id = run_id(d.key, plan.seed, stages, plan.metrics);
+    r.run_id = run_id(d.key, plan.seed, stages);
     std::vector<std::string> where = {d.pointer};
     for (const auto& s : stages) where.push_back(s.pointer);
     if (auto [it, fresh] = seen.emplace(r.run_id, where); !fresh) {
@@ -324,13 +328,21 @@ std::vector<MetricSpec> read_metrics(const ojson& m, const std::string& file) {
 
 }  // namespace
 
-Plan make_plan(const ojson& m, const std::string& file) {
+PlanOrigin origin_of(const std::string& manifest_file) {
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    return {fs::absolute(fs::path(manifest_file).parent_path(), ec).lexically_normal().string(),
+            fs::current_path(ec).string()};
+}
+
+Plan make_plan(const ojson& m, const std::string& file, const std::optional<PlanOrigin>& origin) {
     check_keys(m,
                {"name", "seed", "description", "dataset", "datasets", "stages", "sweep", "metrics",
                 "tables", "plots"},
                file, "");
     Plan plan;
     plan.file = file;
+    plan.origin = origin ? *origin : origin_of(file);
     plan.manifest = m;
     if (!m.contains("name") || !m["name"].is_string() || m["name"].get<std::string>().empty())
         fail(file, "/name", "expected the experiment name (a non-empty string)");
@@ -381,7 +393,8 @@ Plan make_plan(const ojson& m, const std::string& file) {
                     stages.clear();
                     for (size_t s = 0; s < plan.stage_names.size(); ++s)
                         stages.push_back(make_stage(entries[plan.stage_names[s]][pos[s]],
-                                                    plan.stage_names[s], combo, file));
+                                                    plan.stage_names[s], combo, file,
+                                                    plan.origin));
                     check_chain(stages, file);
                     add_run(plan, d, stages, file, seen);
                     size_t s = plan.stage_names.size();
@@ -398,7 +411,7 @@ Plan make_plan(const ojson& m, const std::string& file) {
     return plan;
 }
 
-Plan load_plan(const std::string& path) {
+Plan load_plan(const std::string& path, const std::optional<PlanOrigin>& origin) {
     const std::string text = read_file(path);
     ojson m;
     try {
@@ -412,7 +425,7 @@ Plan load_plan(const std::string& path) {
     } catch (const ojson::exception& e) {  // e.g. a number beyond double's range (fuzz_manifest)
         throw ManifestError(path + ": invalid JSON (" + e.what() + ")");
     }
-    return make_plan(m, path);
+    return make_plan(m, path, origin);
 }
 
 }  // namespace pcb

@@ -12,15 +12,21 @@
 // Every error is a pcb::ManifestError "<file>: <JSON pointer>: <what was expected>".
 #pragma once
 
+#include <optional>
 #include <string>
 
 #include "harness/plan.hpp"
 
 namespace pcb {
 
-/// Reads, validates and expands a manifest file.
-Plan load_plan(const std::string& path);
-/// Same for an already parsed manifest (`file` names it in errors).
-Plan make_plan(const ojson& manifest, const std::string& file);
+/// Reads, validates and expands a manifest file. `origin` defaults to the manifest's folder and
+/// the current working directory.
+Plan load_plan(const std::string& path, const std::optional<PlanOrigin>& origin = std::nullopt);
+/// Same for an already parsed manifest (`file` names it in errors; relative paths resolve as
+/// if it were a file there).
+Plan make_plan(const ojson& manifest, const std::string& file,
+               const std::optional<PlanOrigin>& origin = std::nullopt);
+/// The default origin of a manifest file: its folder and the working directory.
+PlanOrigin origin_of(const std::string& manifest_file);
 
 }  // namespace pcb

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <functional>
 #include <optional>
+#include <set>
 
 #include "core/error.hpp"
 #include "core/process.hpp"
@@ -105,9 +106,19 @@ public:
     }
 
     bool pair() const { return item_.is_pair(); }
-    const ViewState& a() const { return a_; }
-    const ViewState& b() const { return b_; }
-    const std::optional<Alignment>& alignment() const { return alignment_; }
+    /// The chain's outputs (moved out: call once, after the last stage).
+    ChainOutputs take() {
+        ChainOutputs out;
+        out.pred = std::move(a_.cloud);
+        out.kp_a = std::move(a_.keypoints);
+        if (pair()) {
+            out.cloud_b = std::move(b_.cloud);
+            out.kp_b = std::move(b_.keypoints);
+        }
+        out.alignment = std::move(alignment_);
+        out.stage_time_s = std::move(stage_time_s);
+        return out;
+    }
     std::map<std::string, double> stage_time_s;
 
 private:
@@ -236,36 +247,41 @@ private:
     std::string chain_key_;  // canonical JSON of the stages so far
 };
 
-void compute_metrics(const Plan& plan, MetricInput& in, ojson& record) {
-    std::map<std::string, std::map<std::string, double>> pool_stats;
-    in.pool_stats = &pool_stats;
-    const auto t0 = Clock::now();
-    for (const auto& m : plan.metrics) {
-        try {
-            for (const auto& [name, value] : m.info->compute(in, m.params))
-                record["metrics"][name] = value;
-        } catch (const std::exception& e) {
-            throw Error("metric '" + m.name + "': " + e.what());
-        }
-    }
-    record["timings_s"]["metrics"] = seconds_since(t0);
-    record["pool_stats"] = ojson::object();
-    for (const auto& [value, stats] : pool_stats)
-        for (const auto& [k, v] : stats) record["pool_stats"][value][k] = v;
-}
-
 }  // namespace
 
-void run_pipeline(const Plan& plan, const Run& run, const DatasetItem& item, int threads,
-                  ojson& record, StageCache* cache) {
+std::vector<const MetricSpec*> all_metrics(const Plan& plan) {
+    std::vector<const MetricSpec*> out;
+    for (const auto& m : plan.metrics) out.push_back(&m);
+    return out;
+}
+
+std::vector<const MetricSpec*> missing_metrics(const Plan& plan, const ojson& record) {
+    std::set<std::string> have;
+    if (record.contains("metric_entries") && record["metric_entries"].is_array())
+        for (const auto& e : record["metric_entries"])
+            if (e.is_string()) have.insert(e.get<std::string>());
+    std::vector<const MetricSpec*> out;
+    for (const auto& m : plan.metrics)
+        if (!have.count(metric_entry(m))) out.push_back(&m);
+    return out;
+}
+
+ChainOutputs run_chain(const Run& run, const DatasetItem& item, int threads, ojson& record,
+                       StageCache* cache) {
     if (item.is_pair() && !item.T_ab)
         throw Error("dataset item '" + item.id + "' is a pair without its pose T_ab");
     record["counts"]["points_in"] = item.input.size();
     if (item.is_pair()) record["counts"]["points_in_b"] = item.input_b->size();
     Chain chain(run, item, threads, record, cache);
     for (const auto& s : run.stages) chain.stage(s);
-    record["counts"]["points_out"] = chain.a().cloud.size();
+    ChainOutputs out = chain.take();
+    record["counts"]["points_out"] = out.pred.size();
+    if (out.cloud_b) record["counts"]["points_out_b"] = out.cloud_b->size();
+    return out;
+}
 
+void score(const Run& run, const DatasetItem& item, const ChainOutputs& out, int threads,
+           const std::vector<const MetricSpec*>& metrics, ojson& record) {
     MetricInput in;
     in.input = &item.input;
     in.gt = &item.gt;
@@ -273,24 +289,46 @@ void run_pipeline(const Plan& plan, const Run& run, const DatasetItem& item, int
     in.seed = run.seed;
     in.threads = threads;
     in.cache = make_metric_cache();
-    in.stage_time_s = chain.stage_time_s;
-    in.pred = &chain.a().cloud;
-    if (chain.a().keypoints) in.kp_a = &*chain.a().keypoints;
-    if (chain.pair()) {
-        record["counts"]["points_out_b"] = chain.b().cloud.size();
-        in.cloud_b = &chain.b().cloud;
+    in.stage_time_s = out.stage_time_s;
+    in.pred = &out.pred;
+    if (out.kp_a) in.kp_a = &*out.kp_a;
+    if (item.is_pair()) {
+        if (!out.cloud_b) throw Error("the chain's outputs have no view B for a pair");
+        in.cloud_b = &*out.cloud_b;
         in.T_ab = &*item.T_ab;
-        if (chain.b().keypoints) in.kp_b = &*chain.b().keypoints;
+        if (out.kp_b) in.kp_b = &*out.kp_b;
         // Registration is scored against the item's own source cloud (view B as generated), so
         // that the rms_deviation_m ball is the same for every preprocessing of the same pair.
         in.T_gt = &*item.T_ab;
         in.source = item.input_b.get();
     }
-    if (chain.alignment()) {
-        in.T_est = &chain.alignment()->T_target_source;
-        in.alignment = &*chain.alignment();
+    if (out.alignment) {
+        in.T_est = &out.alignment->T_target_source;
+        in.alignment = &*out.alignment;
     }
-    compute_metrics(plan, in, record);
+    std::map<std::string, std::map<std::string, double>> pool_stats;
+    in.pool_stats = &pool_stats;
+    const auto t0 = Clock::now();
+    if (!record.contains("metric_entries")) record["metric_entries"] = ojson::array();
+    for (const MetricSpec* m : metrics) {
+        try {
+            for (const auto& [name, value] : m->info->compute(in, m->params))
+                record["metrics"][name] = value;
+        } catch (const std::exception& e) {
+            throw Error("metric '" + m->name + "': " + e.what());
+        }
+        record["metric_entries"].push_back(metric_entry(*m));
+    }
+    record["timings_s"]["metrics"] = record["timings_s"].value("metrics", 0.0) + seconds_since(t0);
+    if (!record.contains("pool_stats")) record["pool_stats"] = ojson::object();
+    for (const auto& [value, stats] : pool_stats)
+        for (const auto& [k, v] : stats) record["pool_stats"][value][k] = v;
+}
+
+void run_pipeline(const Plan& plan, const Run& run, const DatasetItem& item, int threads,
+                  ojson& record, StageCache* cache) {
+    const ChainOutputs out = run_chain(run, item, threads, record, cache);
+    score(run, item, out, threads, all_metrics(plan), record);
 }
 
 }  // namespace pcb

@@ -3,17 +3,48 @@
 // (each starts from the previous one's answer); then every metric of the plan.
 #pragma once
 
+#include <map>
+#include <optional>
+
 #include "core/registry.hpp"
+#include "core/stage.hpp"
 #include "harness/manifest.hpp"
 
 namespace pcb {
 
 class StageCache;
 
-/// Runs `run`'s stages on `item` and its metrics, filling record's timings_s, counts, metrics
-/// and pool_stats. Throws pcb::Error naming the stage or metric that failed. With `cache`, cloud
-/// stage and detector outputs come from (and go to) that plan-wide cache (harness/stage_cache.hpp);
-/// the record is the same either way.
+/// What a run's stages leave for its metrics: view A's final cloud (and B's, for pairs), the
+/// keypoints of each view after the detector (and descriptor), the last aligner's answer, and
+/// each stage's own wall time. Kept on disk with --keep-outputs (harness/outputs.hpp), so a
+/// metric added later is computed without running the stages again.
+struct ChainOutputs {
+    Cloud pred;
+    std::optional<Cloud> cloud_b;
+    std::optional<Keypoints> kp_a, kp_b;
+    std::optional<Alignment> alignment;
+    std::map<std::string, double> stage_time_s;
+};
+
+/// Runs `run`'s stages on `item`, filling record's timings_s and counts. Throws pcb::Error
+/// naming the stage that failed. With `cache`, cloud stage and detector outputs come from (and
+/// go to) that plan-wide cache (harness/stage_cache.hpp); the outputs are the same either way.
+ChainOutputs run_chain(const Run& run, const DatasetItem& item, int threads, ojson& record,
+                       StageCache* cache = nullptr);
+
+/// Computes `metrics` on the chain's outputs into record's metrics and pool_stats (merged with
+/// what the record holds) and lists each in record's metric_entries (identity.hpp
+/// metric_entry). Throws pcb::Error naming the metric that failed.
+void score(const Run& run, const DatasetItem& item, const ChainOutputs& out, int threads,
+           const std::vector<const MetricSpec*>& metrics, ojson& record);
+
+/// Every metric of the plan.
+std::vector<const MetricSpec*> all_metrics(const Plan& plan);
+/// The plan's metrics that `record` does not list in its metric_entries (all of them for a
+/// record without the list).
+std::vector<const MetricSpec*> missing_metrics(const Plan& plan, const ojson& record);
+
+/// run_chain, then score with every metric of the plan.
 void run_pipeline(const Plan& plan, const Run& run, const DatasetItem& item, int threads,
                   ojson& record, StageCache* cache = nullptr);
 

@@ -43,6 +43,9 @@ struct StageConfig {
     std::string stage, method, label, pointer;
     const MethodInfo* info = nullptr;
     Params params;
+    /// Files the configuration names (MethodInfo::named_files: an external command's script, a
+    /// model), path as named -> SHA-256 of the content; part of the run id (identity.hpp).
+    json files = json::object();
 };
 
 struct DatasetConfig {
@@ -73,8 +76,16 @@ struct Run {
     ojson axes;  // "dataset", "dataset.<param>", "<stage>", "<stage>.<param>", ...
 };
 
+/// Where a manifest's relative paths resolve: an external command runs in `work_dir`, and
+/// `files` lists may also be relative to `manifest_dir` (harness/content_files.hpp). Both
+/// absolute; kept beside stored results (DIR/origin.json) so report/compare plan the same ids.
+struct PlanOrigin {
+    std::string manifest_dir, work_dir;
+};
+
 struct Plan {
     std::string name, file, description;
+    PlanOrigin origin;
     uint64_t seed = 0;
     ojson manifest;  // as read
     std::vector<std::string> stage_names;

@@ -10,6 +10,7 @@
 #include "harness/dataset_cache.hpp"
 #include "harness/execute.hpp"
 #include "harness/identity.hpp"
+#include "harness/pipeline.hpp"
 #include "harness/progress.hpp"
 #include "harness/stage_cache.hpp"
 #include "harness/store.hpp"
@@ -24,17 +25,32 @@ RunSummary run_plan(const Plan& plan, const RunOptions& opt) {
     summary.planned = plan.runs.size();
     save_manifest(opt.out_dir, plan);
     const auto stored = load_records(opt.out_dir, true);
-    std::vector<const Run*> todo;
+    struct Job {
+        const Run* run;
+        const ojson* stored;  // rescore: the stored ok record that lacks metrics
+    };
+    std::vector<Job> jobs_todo;
     for (const auto& r : plan.runs) {
         if (shard_of(r.run_id, opt.shard_count) != opt.shard_index) continue;
         ++summary.in_shard;
         auto it = stored.find(r.run_id);
-        if (opt.resume && it != stored.end() && it->second.value("status", "") == "ok") {
-            ++summary.skipped;
+        const bool ok = it != stored.end() && it->second.value("status", "") == "ok";
+        if ((opt.resume || opt.rescore_only) && ok) {
+            if (missing_metrics(plan, it->second).empty()) {
+                ++summary.skipped;
+                continue;
+            }
+            jobs_todo.push_back({&r, &it->second});
             continue;
         }
-        todo.push_back(&r);
+        if (opt.rescore_only) {
+            ++summary.unrun;
+            continue;
+        }
+        jobs_todo.push_back({&r, nullptr});
     }
+    std::vector<const Run*> todo;
+    for (const auto& j : jobs_todo) todo.push_back(j.run);
     DatasetCache cache(todo);
     StageCache stages;  // one GNG network per view for every later stage of the table, ...
     for (const Run* r : todo)
@@ -43,24 +59,29 @@ RunSummary run_plan(const Plan& plan, const RunOptions& opt) {
     std::atomic<size_t> next{0};
     std::mutex count_mutex;
     RunClaims claims(opt.out_dir);
-    auto release = [&](const Run& run) {
-        cache.release(run);
-        for (const auto& k : stage_cache_keys(run)) stages.release(k);
+    auto release = [&](const Job& job) {
+        cache.release(*job.run);
+        for (const auto& k : stage_cache_keys(*job.run)) stages.release(k);
     };
+    ExecOptions exec;
+    exec.threads = opt.threads;
+    exec.out_dir = opt.out_dir;
+    exec.keep_outputs = opt.keep_outputs;
     auto worker = [&] {
-        for (size_t i = next++; i < todo.size(); i = next++) {
-            const Run& run = *todo[i];
+        for (size_t i = next++; i < jobs_todo.size(); i = next++) {
+            const Job& job = jobs_todo[i];
+            const Run& run = *job.run;
             if (opt.stop && opt.stop->load()) {
-                release(run);
+                release(job);
                 std::lock_guard<std::mutex> lock(count_mutex);
                 ++summary.not_started;
                 continue;
             }
             // Another process sharing the folder has it, or finished it since we looked.
             const bool mine = claims.try_claim(run.run_id);
-            if (!mine || (opt.resume && stored_ok(opt.out_dir, run.run_id))) {
+            if (!mine || (opt.resume && !job.stored && stored_ok(opt.out_dir, run.run_id))) {
                 if (mine) claims.release(run.run_id);
-                release(run);
+                release(job);
                 {
                     std::lock_guard<std::mutex> lock(count_mutex);
                     ++summary.elsewhere;
@@ -69,8 +90,9 @@ RunSummary run_plan(const Plan& plan, const RunOptions& opt) {
                 continue;
             }
             const auto t0 = Clock::now();
-            ojson record = execute_run(plan, run, opt.threads, cache, &stages);
-            release(run);
+            ojson record = job.stored ? rescore_run(plan, run, *job.stored, exec, cache, &stages)
+                                      : execute_run(plan, run, exec, cache, &stages);
+            release(job);
             bool ok = record["status"] == "ok";
             std::string error = ok ? "" : record["error"].get<std::string>();
             try {
@@ -84,7 +106,7 @@ RunSummary run_plan(const Plan& plan, const RunOptions& opt) {
             claims.release(run.run_id);
             {
                 std::lock_guard<std::mutex> lock(count_mutex);
-                ok ? ++summary.ok : ++summary.failed;
+                ok ? (job.stored ? ++summary.rescored : ++summary.ok) : ++summary.failed;
             }
             progress.report(run, ok, seconds_since(t0), error);
         }

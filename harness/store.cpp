@@ -99,6 +99,14 @@ void save_manifest(const std::string& out_dir, const Plan& plan) {
                         plan.name + "'; choose another --out");
     }
     atomic_write_string(path, saved.dump(2) + "\n");
+    // Where its relative paths resolved (harness/plan.hpp PlanOrigin): report and compare plan
+    // the same run ids from any working directory.
+    atomic_write_string((fs::path(out_dir) / "origin.json").string(),
+                        ojson{{"manifest", plan.file},
+                              {"manifest_dir", plan.origin.manifest_dir},
+                              {"work_dir", plan.origin.work_dir}}
+                                .dump(2) +
+                            "\n");
 }
 
 Plan load_stored_plan(const std::string& out_dir) {
@@ -106,7 +114,18 @@ Plan load_stored_plan(const std::string& out_dir) {
     if (!fs::exists(path))
         throw Error(out_dir +
                     ": no manifest.json here; is this a folder written by `pcbench run`?");
-    return load_plan(path);
+    const std::string origin_path = (fs::path(out_dir) / "origin.json").string();
+    if (!fs::exists(origin_path)) return load_plan(path);
+    ojson o;
+    try {
+        o = ojson::parse(read_file(origin_path));
+        return load_plan(path, PlanOrigin{o.at("manifest_dir").get<std::string>(),
+                                          o.at("work_dir").get<std::string>()});
+    } catch (const ojson::exception& e) {
+        throw Error(origin_path + ": " + e.what() +
+                    " (expected {\"manifest_dir\", \"work_dir\"}; delete it to resolve paths "
+                    "from the working directory)");
+    }
 }
 
 }  // namespace pcb

@@ -1,4 +1,5 @@
-// Result store: DIR/manifest.json (the manifest the runs came from), DIR/runs/<run_id>.json (one
+// Result store: DIR/manifest.json (the manifest the runs came from) with DIR/origin.json (where
+// its relative paths resolved: harness/plan.hpp PlanOrigin), DIR/runs/<run_id>.json (one
 // record per run, written atomically), DIR/runs.csv (collect). The store is also the queue of a
 // sharded sweep: every shard writes into the same layout.
 #pragma once
@@ -30,7 +31,8 @@ bool stored_ok(const std::string& out_dir, const std::string& run_id);
 /// Saves the manifest beside the runs (DIR/manifest.json), so report/compare need only DIR.
 void save_manifest(const std::string& out_dir, const Plan& plan);
 
-/// Plans DIR/manifest.json again (the runs that belong to the results).
+/// Plans DIR/manifest.json again (the runs that belong to the results), from DIR/origin.json's
+/// folders when present.
 Plan load_stored_plan(const std::string& out_dir);
 
 }  // namespace pcb

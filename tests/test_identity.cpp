@@ -12,6 +12,7 @@
 #include "core/hash.hpp"
 #include "core/registry.hpp"
 #include "harness/identity.hpp"
+#include "harness/manifest.hpp"
 
 namespace pcb {
 namespace {
@@ -50,27 +51,48 @@ TEST(Identity, DatasetKeysAreTheDocumentedCanonicalJson) {
 TEST(Identity, RunIdIsTheSha256OfTheCanonicalJson) {
     const std::string key = dataset_key("mesh_sample", 1, mesh_sample_params(), "bunny00");
     const std::vector<StageConfig> stages = {stage("filter", "voxel_grid_pcl", {{"leaf_m", 0.05}})};
-    MetricSpec cd{"chamfer_l1_avg", Registry::get().metric("chamfer_l1_avg"),
-                  resolve_params({}, json::object(), "chamfer_l1_avg")};
     ASSERT_EQ(stages[0].info->version, 1);
-    ASSERT_EQ(cd.info->version, 1);
     const std::string canon =
         R"({"dataset":{"generator":"mesh_sample","item":"bunny00","params":{"gt_points":200,)"
         R"("mesh":"bunny00","noise_sigma":0.0,"normalize":false,"points":200},"version":1},)"
-        R"("metrics":[{"metric":"chamfer_l1_avg","params":{},"version":1}],"seed":7,)"
-        R"("stages":[{"method":"voxel_grid_pcl","params":{"leaf_m":0.05,"min_points":0},)"
+        R"("seed":7,"stages":[{"method":"voxel_grid_pcl","params":{"leaf_m":0.05,"min_points":0},)"
         R"("stage":"filter","version":1}]})";
-    EXPECT_EQ(run_id(key, 7, stages, {cd}), sha256_hex(canon).substr(0, 16));
-    EXPECT_EQ(run_id(key, 7, stages, {cd}), "c1131ee33bd8c5c0");
-    // Another seed, stage parameter or metric list names another run.
-    EXPECT_NE(run_id(key, 8, stages, {cd}), run_id(key, 7, stages, {cd}));
-    EXPECT_NE(run_id(key, 7, {stage("filter", "voxel_grid_pcl", {{"leaf_m", 0.06}})}, {cd}),
-              run_id(key, 7, stages, {cd}));
-    EXPECT_NE(run_id(key, 7, stages, {}), run_id(key, 7, stages, {cd}));
+    EXPECT_EQ(run_id(key, 7, stages), sha256_hex(canon).substr(0, 16));
+    EXPECT_EQ(run_id(key, 7, stages), "41537ecfec11c6dc");
+    // Another seed or stage parameter names another run.
+    EXPECT_NE(run_id(key, 8, stages), run_id(key, 7, stages));
+    EXPECT_NE(run_id(key, 7, {stage("filter", "voxel_grid_pcl", {{"leaf_m", 0.06}})}),
+              run_id(key, 7, stages));
     // Labels and pointers are not part of it.
     std::vector<StageConfig> labelled = stages;
     labelled[0].label = "voxel 5 cm", labelled[0].pointer = "/stages/filter/3";
-    EXPECT_EQ(run_id(key, 7, labelled, {cd}), run_id(key, 7, stages, {cd}));
+    EXPECT_EQ(run_id(key, 7, labelled), run_id(key, 7, stages));
+    // The content hash of a file the stage names is (golden from Python's hashlib with the file
+    // "print(1)\n" named a.py), and another content names another run.
+    std::vector<StageConfig> with_file = stages;
+    with_file[0].files = {{"a.py", sha256_hex("print(1)\n")}};
+    EXPECT_EQ(run_id(key, 7, with_file), "a8d15f19291a96da");
+    with_file[0].files = {{"a.py", sha256_hex("print(2)\n")}};
+    EXPECT_NE(run_id(key, 7, with_file), "a8d15f19291a96da");
+}
+
+// The metric list is not part of the run id: a metric added to a manifest keeps every run id (the
+// stored runs are scored with it), while the record's metric_entries tell which metrics it holds.
+TEST(Identity, MetricsDoNotEnterTheRunIdButHaveEntries) {
+    ojson m = ojson::parse(R"({"name": "t", "seed": 3,
+        "dataset": {"generator": "mesh_sample", "params": {"mesh": "bunny00", "points": 200,
+                    "gt_points": 200}},
+        "stages": {"filter": [{"method": "voxel_grid_pcl", "params": {"leaf_m": 0.05}}]},
+        "metrics": ["chamfer_l1_avg"]})");
+    const Plan one = make_plan(m, "t.json");
+    m["metrics"].push_back("hausdorff");
+    const Plan two = make_plan(m, "t.json");
+    ASSERT_EQ(one.runs.size(), 1u);
+    EXPECT_EQ(one.runs[0].run_id, two.runs[0].run_id);
+    EXPECT_EQ(one.runs[0].seed, two.runs[0].seed);
+    EXPECT_EQ(metric_entry(two.metrics[0]),
+              R"({"metric":"chamfer_l1_avg","params":{},"version":1})");
+    EXPECT_NE(metric_entry(two.metrics[0]), metric_entry(two.metrics[1]));
 }
 
 // Golden: splitmix64(7 ^ first 64 bits of sha256("abc")), computed with Python's hashlib.

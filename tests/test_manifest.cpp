@@ -390,7 +390,7 @@ TEST(ManifestRunId, SixteenHexCharsUniqueAndStable) {
     EXPECT_NE(a.runs[0].seed, a.runs[1].seed);
 }
 
-TEST(ManifestRunId, ChangesWithAParamTheSeedOrTheMetrics) {
+TEST(ManifestRunId, ChangesWithAParamOrTheSeedNotTheMetrics) {
     const auto ref = ids(plan_of(base()));
     {  // a stage param of the first entry: only that run changes
         const auto v = ids(plan_of(with(base(), "/stages/filter/0/params/leaf_m", 0.06)));
@@ -407,17 +407,11 @@ TEST(ManifestRunId, ChangesWithAParamTheSeedOrTheMetrics) {
         EXPECT_NE(v[0], ref[0]);
         EXPECT_NE(v[1], ref[1]);
     }
-    {  // a metric added
-        const auto v = ids(plan_of(with(
-            base(), "/metrics", ojson::parse(R"(["chamfer_l1_avg", "hausdorff", "time_s"])"))));
-        EXPECT_NE(v[0], ref[0]);
-        EXPECT_NE(v[1], ref[1]);
-    }
-    {  // a metric removed
-        const auto v = ids(plan_of(with(base(), "/metrics", ojson::parse(R"(["hausdorff"])"))));
-        EXPECT_NE(v[0], ref[0]);
-        EXPECT_NE(v[1], ref[1]);
-    }
+    // A metric added or removed names the same runs (the stored runs are scored again).
+    EXPECT_EQ(ids(plan_of(with(base(), "/metrics",
+                               ojson::parse(R"(["chamfer_l1_avg", "hausdorff", "time_s"])")))),
+              ref);
+    EXPECT_EQ(ids(plan_of(with(base(), "/metrics", ojson::parse(R"(["hausdorff"])")))), ref);
 }
 
 TEST(ManifestRunId, UnchangedByLabelsTablesAndKeyOrder) {
@@ -454,10 +448,10 @@ TEST(ManifestRunId, UnchangedByLabelsTablesAndKeyOrder) {
     EXPECT_EQ(ids(plan_of(with(base(), "/dataset/params/noise_sigma", 0))), ref);
 }
 
-// Recomputes the first run id of base() from the canonical JSON documented in manifest.cpp /
+// Recomputes the first run id of base() from the canonical JSON documented in identity.hpp /
 // docs/design.md "Runs": sha256 of the sorted-key dump of {dataset: {generator, version, params
-// (all resolved), item}, seed, stages: [{stage, method, version, params}], metrics: [{metric,
-// version, params}]}, first 16 hex characters.
+// (all resolved), item}, seed, stages: [{stage, method, version, params}]}, first 16 hex
+// characters (the metrics are not part of it).
 TEST(ManifestRunId, RecomputedFromTheCanonicalJson) {
     const pcb::Plan p = plan_of(base());
     auto& reg = pcb::Registry::get();
@@ -468,14 +462,10 @@ TEST(ManifestRunId, RecomputedFromTheCanonicalJson) {
                     "item": "bunny00"},
         "seed": 7,
         "stages": [{"stage": "filter", "method": "voxel_grid_pcl",
-                    "params": {"leaf_m": 0.05, "min_points": 0}}],
-        "metrics": [{"metric": "chamfer_l1_avg", "params": {}},
-                    {"metric": "hausdorff", "params": {}}]
+                    "params": {"leaf_m": 0.05, "min_points": 0}}]
     })");
     canon["dataset"]["version"] = reg.dataset("mesh_sample")->version;
     canon["stages"][0]["version"] = reg.method("voxel_grid_pcl")->version;
-    canon["metrics"][0]["version"] = reg.metric("chamfer_l1_avg")->version;
-    canon["metrics"][1]["version"] = reg.metric("hausdorff")->version;
     EXPECT_EQ(p.runs[0].run_id, pcb::sha256_hex(canon.dump()).substr(0, 16)) << canon.dump();
 
     canon["stages"][0] = json::parse(R"({"stage": "filter", "method": "random_sample",
@@ -484,9 +474,10 @@ TEST(ManifestRunId, RecomputedFromTheCanonicalJson) {
     EXPECT_EQ(p.runs[1].run_id, pcb::sha256_hex(canon.dump()).substr(0, 16)) << canon.dump();
 }
 
-// Golden value. If this changes, every stored result (results/*/runs/<run_id>.json, baselines)
-// no longer matches its run id: every experiment reruns from scratch. Change the canonical form
-// only deliberately, with a version bump, and update this literal then.
+// Golden value (Python: sha256 of json.dumps(canon, sort_keys=True, separators=(',', ':'))). If
+// this changes, every stored result (results/*/runs/<run_id>.json, baselines) no longer matches
+// its run id: every experiment reruns from scratch. Change the canonical form only deliberately,
+// rewriting the baselines and committed reports in the same commit, and update this literal then.
 TEST(ManifestRunId, GoldenValue) {
     const pcb::Plan p = plan_of(R"({
         "name": "golden",
@@ -497,7 +488,7 @@ TEST(ManifestRunId, GoldenValue) {
         "metrics": ["chamfer_l1_avg"]
     })");
     ASSERT_EQ(p.runs.size(), 1u);
-    EXPECT_EQ(p.runs[0].run_id, "4cf4c42dfda28a98");
+    EXPECT_EQ(p.runs[0].run_id, "c00c956d8cbb943c");
 }
 
 // ---------------------------------------------------------------------------------------------
