@@ -14,7 +14,7 @@ int plan(const std::string& manifest, bool as_json);
 struct RunArgs {
     std::string manifest, out, shard;
     int jobs = 1, threads = 1;
-    bool no_resume = false, quiet = false, keep_outputs = false;
+    bool no_resume = false, quiet = false, keep_outputs = false, in_process = false;
 };
 int run(const RunArgs& args);
 /// `pcbench rescore DIR [--manifest M]`: the metrics that DIR's stored ok runs lack (of M, saved

@@ -88,6 +88,7 @@ int sweep(const Plan& p, const RunArgs& a, bool rescore_only) {
     opt.progress = !a.quiet;
     opt.keep_outputs = a.keep_outputs;
     opt.rescore_only = rescore_only;
+    opt.isolate = !a.in_process;
     parse_shard(a.shard, opt);
     install_stop_handlers();
     opt.stop = &g_stop;
@@ -105,6 +106,19 @@ int sweep(const Plan& p, const RunArgs& a, bool rescore_only) {
     if (rescore_only) std::cerr << s.unrun << " not stored as ok (`pcbench run` runs them), ";
     std::cerr << s.ok << " ok, " << s.failed << " failed; records in " << runs_dir(opt.out_dir)
               << ", summary in " << (fs::path(opt.out_dir) / "runs.csv").string() << "\n";
+    if (!s.problems.empty()) {
+        std::cerr << "pcbench: runs not ok:";
+        for (const auto& [status, n] : s.by_status) std::cerr << " " << n << " " << status;
+        std::cerr << " (rerun on resume; each record's error says why)\n";
+        for (const auto& p : s.problems) {
+            std::string first = p.error.substr(0, p.error.find('\n'));
+            if (first.size() > 200) first = first.substr(0, 200) + "...";
+            std::cerr << "  " << p.run_id << " " << p.status << "  " << p.label << ": " << first
+                      << "\n";
+        }
+        if (s.failed > s.problems.size())
+            std::cerr << "  ... and " << s.failed - s.problems.size() << " more (runs.csv)\n";
+    }
     if (s.unstored > 0)
         std::cerr << "pcbench: " << s.unstored
                   << " runs were computed but not stored (first: " << s.store_error

@@ -13,16 +13,6 @@ namespace pcb {
 
 namespace {
 
-// The dataset's label, its item and each stage's label, joined by " / " (no "|": the label goes
-// into a Markdown table cell; an item id keeps two shapes of one dataset entry apart).
-std::string run_label(const ojson& axes) {
-    std::string s;
-    for (const auto& [k, v] : axes.items())
-        if (k.find('.') == std::string::npos || k == "dataset.item")
-            s += (s.empty() ? "" : " / ") + format_value(v);
-    return s;
-}
-
 bool ignored(const ojson& policy, const std::string& name) {
     for (const auto& pat : policy.value("ignore", ojson::array())) {
         const std::string p = pat.get<std::string>();

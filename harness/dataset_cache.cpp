@@ -34,6 +34,11 @@ DatasetCache::DatasetCache(const std::vector<const Run*>& runs) {
         for (const auto& k : keys(*r)) ++uses_[k];
 }
 
+void DatasetCache::expect(const Run& r) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (const auto& k : keys(r)) ++uses_[k];
+}
+
 std::shared_ptr<const DatasetItem> DatasetCache::get(const Run& r) {
     if (!r.dataset.is_view_pair())
         return get(key(r.dataset.key, r.data_seed),

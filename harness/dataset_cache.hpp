@@ -21,6 +21,8 @@ public:
     /// The run's item: its single view, or its pair of views (A the target, B the source, T_ab
     /// = T_world_A^-1 T_world_B).
     std::shared_ptr<const DatasetItem> get(const Run& r);
+    /// One more run will ask (a worker process learns its runs one group at a time).
+    void expect(const Run& r);
     /// The run has ended: its views are dropped when no other run needs them.
     void release(const Run& r);
 

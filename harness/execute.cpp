@@ -67,6 +67,15 @@ ojson execute_run(const Plan& plan, const Run& run, const ExecOptions& opt, Data
     return record;
 }
 
+ojson failure_record(const Plan& plan, const Run& run, const std::string& status,
+                     const std::string& error, int threads, const std::string& start_iso) {
+    ojson record = base_record(plan, run);
+    record["status"] = status;
+    record["error"] = error;
+    record["provenance"] = provenance(threads, run.seed, start_iso, utc_now_iso());
+    return record;
+}
+
 ojson execute_run(const Plan& plan, const Run& run, int threads) {
     DatasetCache cache({&run});
     ExecOptions opt;

@@ -23,6 +23,11 @@ ojson execute_run(const Plan& plan, const Run& run, const ExecOptions& options,
 /// Same, with the run's own item cache and no stage cache.
 ojson execute_run(const Plan& plan, const Run& run, int threads);
 
+/// The record of a run that ended without its own record (its worker crashed or was killed at a
+/// limit): `status` (crashed, timeout, out_of_memory) and `error`, the rest as execute_run's.
+ojson failure_record(const Plan& plan, const Run& run, const std::string& status,
+                     const std::string& error, int threads, const std::string& start_iso);
+
 /// `stored` (a record of `run` with status ok) with the plan's metrics it lacks computed
 /// (pipeline.hpp missing_metrics): from its kept outputs when it has them (harness/outputs.hpp),
 /// else by running its stages again (their stored counts and timings are kept; the stages' times

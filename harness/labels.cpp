@@ -31,4 +31,12 @@ std::string fill_braces(const std::string& templ, const ojson& values, const std
     return out;
 }
 
+std::string run_label(const ojson& axes) {
+    std::string s;
+    for (const auto& [k, v] : axes.items())
+        if (k.find('.') == std::string::npos || k == "dataset.item")
+            s += (s.empty() ? "" : " / ") + format_value(v);
+    return s;
+}
+
 }  // namespace pcb

@@ -6,8 +6,10 @@
 
 #include "core/error.hpp"
 #include "harness/commands.hpp"
+#include "harness/worker.hpp"
 
 int main(int argc, char** argv) {
+    if (pcb::is_worker_invocation(argc, argv)) return pcb::worker_main(argc, argv);
     CLI::App app{
         "pcbench: regenerate point-cloud research tables from a JSON manifest.\n"
         "Exit status: 0 ok; 1 failed runs, regressions or errors; 2 invalid manifest; 130/143 a "
@@ -49,6 +51,9 @@ int main(int argc, char** argv) {
                     "I/N: run only shard I (0-based) of N, split by run id");
     run->add_flag("--no-resume", run_args.no_resume, "run again even the runs stored as ok");
     run->add_flag("--quiet,-q", run_args.quiet, "no progress output");
+    run->add_flag("--in-process", run_args.in_process,
+                  "run the runs as threads of this process instead of worker processes (the "
+                  "same records; a crash then ends the sweep; for debuggers)");
     run->add_flag("--keep-outputs", run_args.keep_outputs,
                   "keep what each run's metrics read (final clouds, keypoints, pose) under "
                   "DIR/outputs, content-addressed, so a metric added later is computed from them "
@@ -72,6 +77,8 @@ int main(int argc, char** argv) {
     rescore->add_flag("--keep-outputs", rescore_args.keep_outputs,
                       "keep the outputs of the runs whose stages are run again");
     rescore->add_flag("--quiet,-q", rescore_args.quiet, "no progress output");
+    rescore->add_flag("--in-process", rescore_args.in_process,
+                      "threads of this process instead of worker processes");
 
     std::string dir, formats = "md,csv,tex";
     auto* report = app.add_subcommand("report", "write runs.csv and the manifest's tables");

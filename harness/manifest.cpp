@@ -32,6 +32,26 @@ std::string default_label(const std::string& name, const detail::Expanded& e) {
     return label;
 }
 
+// "limits": {"wall_s": seconds, "memory_mb": MiB}, each optional and > 0.
+RunLimits read_limits(const ojson& l, const std::string& file, const std::string& p) {
+    if (!l.is_object()) fail(file, p, "expected an object {\"wall_s\": s, \"memory_mb\": MiB}");
+    check_keys(l, {"wall_s", "memory_mb"}, file, p);
+    RunLimits out;
+    for (const auto& [key, field] : {std::pair{"wall_s", &out.wall_s}, {"memory_mb", &out.memory_mb}}) {
+        if (!l.contains(key)) continue;
+        const ojson& v = l[key];
+        if (!v.is_number() || !(v.get<double>() > 0))
+            fail(file, p + "/" + key, "expected a number > 0, got " + v.dump());
+        *field = v.get<double>();
+    }
+    return out;
+}
+
+std::optional<RunLimits> entry_limits(const Entry& e, const std::string& file) {
+    if (!e.raw.contains("limits")) return std::nullopt;
+    return read_limits(e.raw["limits"], file, e.pointer + "/limits");
+}
+
 // `single`: the list is the one entry of "dataset", whose pointer has no index.
 std::vector<Entry> read_entries(const ojson& list, const std::string& key, const std::string& file,
                                 const std::string& pointer, bool single = false) {
@@ -42,9 +62,10 @@ std::vector<Entry> read_entries(const ojson& list, const std::string& key, const
         const std::string p = single ? pointer : pointer + "/" + std::to_string(i);
         const ojson& e = list[i];
         if (key == "generator")
-            check_keys(e, {key, "label", "params", "grid", "zip", "pairs"}, file, p);
+            check_keys(e, {key, "label", "params", "grid", "zip", "pairs", "limits"}, file, p);
         else
-            check_keys(e, {key, "label", "params", "grid", "zip"}, file, p);
+            check_keys(e, {key, "label", "params", "grid", "zip", "limits"}, file, p);
+        if (e.contains("limits")) read_limits(e["limits"], file, p + "/limits");
         if (!e.contains(key) || !e[key].is_string())
             fail(file, p + "/" + key, "expected the " + key + " name (a string)");
         const std::string name = e[key].get<std::string>();
@@ -139,6 +160,7 @@ StageConfig make_stage(const Entry& e, const std::string& stage, const json& com
         resolve_params(c.info->params, resolved_given(e, stage, combo), file + ": " + e.pointer);
     c.files = named_file_hashes(c.info->params, c.params, origin,
                                 file + ": " + e.pointer + "/params");
+    c.limits = entry_limits(e, file);
     ojson values = param_axes(c.params);
     values["method"] = c.method;
     c.label = e.raw.contains("label") ? fill_braces(e.raw["label"].get<std::string>(), values,
@@ -198,6 +220,7 @@ std::vector<DatasetConfig> make_datasets(const Entry& e, const json& combo,
     const DatasetInfo* info = Registry::get().dataset(e.name);
     DatasetConfig c;
     c.generator = e.name, c.pointer = e.pointer, c.info = info;
+    c.limits = entry_limits(e, file);
     c.params =
         resolve_params(info->params, resolved_given(e, "dataset", combo), file + ": " + e.pointer);
     ojson values = param_axes(c.params);
@@ -252,6 +275,18 @@ void add_run(Plan& plan, const DatasetConfig& d, const std::vector<StageConfig>&
     r.data_seed = data_seed(plan.seed, d.is_view_pair() ? d.key_a : d.key);
     if (d.is_view_pair()) r.data_seed_b = data_seed(plan.seed, d.key_b);
     r.seed = run_seed(plan.seed, r.run_id);
+    // Limits: an entry's replace the top-level ones; the largest of the run's entries applies.
+    r.limits = plan.limits;
+    std::vector<std::optional<RunLimits>> own = {d.limits};
+    for (const auto& s : stages) own.push_back(s.limits);
+    bool wall = false, memory = false;
+    for (const auto& l : own) {
+        if (!l) continue;
+        if (l->wall_s > 0) r.limits.wall_s = wall ? std::max(r.limits.wall_s, l->wall_s) : l->wall_s;
+        if (l->memory_mb > 0)
+            r.limits.memory_mb = memory ? std::max(r.limits.memory_mb, l->memory_mb) : l->memory_mb;
+        wall = wall || l->wall_s > 0, memory = memory || l->memory_mb > 0;
+    }
     r.axes["dataset"] = d.label;
     r.axes["dataset.generator"] = d.generator;
     r.axes["dataset.item"] = d.item;
@@ -338,7 +373,7 @@ PlanOrigin origin_of(const std::string& manifest_file) {
 Plan make_plan(const ojson& m, const std::string& file, const std::optional<PlanOrigin>& origin) {
     check_keys(m,
                {"name", "seed", "description", "dataset", "datasets", "stages", "sweep", "metrics",
-                "tables", "plots"},
+                "tables", "plots", "limits"},
                file, "");
     Plan plan;
     plan.file = file;
@@ -357,6 +392,7 @@ Plan make_plan(const ojson& m, const std::string& file, const std::optional<Plan
             fail(file, "/seed", "expected a non-negative integer, got " + seed.dump());
         plan.seed = m["seed"].get<uint64_t>();
     }
+    if (m.contains("limits")) plan.limits = read_limits(m["limits"], file, "/limits");
     if (m.contains("description")) {
         if (!m["description"].is_string()) fail(file, "/description", "expected a string");
         plan.description = m["description"].get<std::string>();

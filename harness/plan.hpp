@@ -38,6 +38,15 @@ struct MetricSpec {
     Params params;
 };
 
+/// Per-run limits of an isolated run (harness/worker.hpp): past `wall_s` seconds the worker is
+/// killed and the run recorded `timeout`; past `memory_mb` MiB of resident memory (the worker
+/// and every process it started) `out_of_memory`. 0 = no limit. From the manifest's top-level
+/// "limits", replaced by an entry's own "limits" (dataset or method entry; when several entries
+/// of a run set one, the largest applies). Not part of the run id: they do not change results.
+struct RunLimits {
+    double wall_s = 0, memory_mb = 0;
+};
+
 /// One method configuration of a stage, after grid/zip/sweep expansion.
 struct StageConfig {
     std::string stage, method, label, pointer;
@@ -46,6 +55,7 @@ struct StageConfig {
     /// Files the configuration names (MethodInfo::named_files: an external command's script, a
     /// model), path as named -> SHA-256 of the content; part of the run id (identity.hpp).
     json files = json::object();
+    std::optional<RunLimits> limits;  // the entry's "limits", when it has them
 };
 
 struct DatasetConfig {
@@ -57,6 +67,7 @@ struct DatasetConfig {
     Params params;
     std::string key;           // identity.hpp dataset_key: names the item (or the pair of views)
     std::string key_a, key_b;  // pairs of views: the keys of the single views
+    std::optional<RunLimits> limits;  // the entry's "limits", when it has them
     bool is_view_pair() const { return !view_b.empty(); }
 };
 
@@ -74,6 +85,7 @@ struct Run {
     /// Context::seed comes from the view's data seed and the stages up to them (stage_seed).
     uint64_t seed = 0;
     ojson axes;  // "dataset", "dataset.<param>", "<stage>", "<stage>.<param>", ...
+    RunLimits limits;
 };
 
 /// Where a manifest's relative paths resolve: an external command runs in `work_dir`, and
@@ -87,6 +99,7 @@ struct Plan {
     std::string name, file, description;
     PlanOrigin origin;
     uint64_t seed = 0;
+    RunLimits limits;  // the manifest's top-level "limits" (each run's own are in Run::limits)
     ojson manifest;  // as read
     std::vector<std::string> stage_names;
     std::vector<std::string> axis_names;  // every axis key of the runs, in first-seen order

@@ -8,7 +8,9 @@
 #pragma once
 
 #include <atomic>
+#include <map>
 #include <string>
+#include <vector>
 
 #include "harness/manifest.hpp"
 
@@ -26,6 +28,11 @@ struct RunOptions {
     bool keep_outputs = false;
     /// `pcbench rescore`: only compute the metrics that stored ok runs lack; run nothing new.
     bool rescore_only = false;
+    /// Run each run in a worker process (harness/worker.hpp): a crash, hang or memory blow-up is
+    /// that run's status (crashed, timeout, out_of_memory) and the sweep goes on. The CLI's
+    /// default; off = threads of this process (`--in-process`), the same records.
+    bool isolate = false;
+    std::string worker_exe;  // the worker executable; empty = this one (/proc/self/exe)
     bool progress = true;  // progress on stderr (a live line on a terminal, plain lines else)
     /// When set and it becomes true (SIGINT/SIGTERM), no further run starts; the runs in flight
     /// finish and are stored, so a rerun completes the sweep.
@@ -43,6 +50,11 @@ struct RunSummary {
     size_t not_started = 0;   // left when `stop` was raised
     size_t unstored = 0;      // computed, but their record could not be written (disk full, ...)
     std::string store_error;  // the first such error
+    std::map<std::string, size_t> by_status;  // runs not ok, by status (failed, crashed, ...)
+    struct Problem {
+        std::string run_id, label, status, error;
+    };
+    std::vector<Problem> problems;  // the first 20 of them
 };
 
 RunSummary run_plan(const Plan& plan, const RunOptions& options);

@@ -52,6 +52,18 @@ public:
     size_t computed() const;  // make() calls so far
     size_t kept_bytes() const;
 
+    /// A second tier on disk, shared by the worker processes of one sweep (harness/worker.hpp):
+    /// an output that took >= 20 ms is also written to `dir`/<sha256 of key>.bin (atomically;
+    /// a failed write is ignored), and an output not in memory is read from there before it is
+    /// computed. The file holds the output and its counts and seconds, so a record is the same
+    /// whichever worker computed it. Files that cannot be read are recomputed.
+    void set_disk(std::string dir);
+    size_t disk_hits() const;  // outputs read from disk instead of computed
+
+    /// One output as the bytes of its disk file, and back (throws pcb::Error naming `where`).
+    static std::string encode(const StageOutput& out);
+    static StageOutput decode(const std::string& bytes, const std::string& where);
+
 private:
     void forget(const std::string& key);  // drops the value (and the slot when unused); locked
     struct Slot {
@@ -61,7 +73,8 @@ private:
     };
     mutable std::mutex mutex_;
     std::map<std::string, Slot> slots_;
-    size_t budget_, bytes_ = 0, computed_ = 0;
+    size_t budget_, bytes_ = 0, computed_ = 0, disk_hits_ = 0;
+    std::string disk_;
 };
 
 }  // namespace pcb

@@ -4,7 +4,7 @@ include(GoogleTest)
 file(GLOB PCB_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(pcb_tests ${PCB_TEST_SOURCES})
 target_compile_options(pcb_tests PRIVATE ${PCB_WARNINGS})
-target_link_libraries(pcb_tests PRIVATE pcb_objects GTest::gtest GTest::gtest_main)
+target_link_libraries(pcb_tests PRIVATE pcb_objects GTest::gtest)
 target_compile_definitions(pcb_tests PRIVATE
   PCB_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   PCB_TEST_DATA_DIR="${CMAKE_SOURCE_DIR}/tests/data"

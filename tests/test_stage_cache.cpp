@@ -7,6 +7,8 @@
 
 #include <atomic>
 #include <chrono>
+#include <cstdlib>
+#include <fstream>
 #include <thread>
 
 #include "core/error.hpp"
@@ -31,6 +33,10 @@ struct SlowJitter final : CloudStage {
     Cloud apply(const Cloud& in, Context& ctx) const override {
         if (in.empty()) throw Error("test_slow_jitter: empty input cloud");
         ++g_slow_calls;
+        // Calls in worker processes (test_isolation) are counted in a file the test names.
+        if (const char* log = std::getenv("PCB_TEST_CALL_LOG")) {
+            std::ofstream(log, std::ios::app) << "call\n";
+        }
         std::this_thread::sleep_for(std::chrono::milliseconds(25));
         auto rng = ctx.rng();
         Cloud out = in;
@@ -40,7 +46,8 @@ struct SlowJitter final : CloudStage {
     }
 };
 PCB_REGISTER_FILTER("test_slow_jitter", SlowJitter, 1,
-                    "tests only: seeded jitter that sleeps 25 ms and counts its calls");
+                    "tests only: seeded jitter that sleeps 25 ms and counts its calls (also as "
+                    "lines appended to $PCB_TEST_CALL_LOG when set)");
 
 StageOutput slow_output(double seconds) {
     StageOutput o;
