@@ -73,15 +73,18 @@ std::string lower_extension(const std::string& path) {
 
 std::string repository_root() {
     if (const char* env = std::getenv("PCB_REPO_ROOT"); env && *env) return env;
-    std::error_code ec;
-    fs::path dir = fs::read_symlink("/proc/self/exe", ec).parent_path();
-    for (; !ec && !dir.empty(); dir = dir.parent_path()) {
-        if (fs::is_regular_file(dir / "experiments" / "quickstart.json", ec) &&
-            fs::is_regular_file(dir / "harness" / "main.cpp", ec))
-            return dir.string();
-        if (dir == dir.root_path()) break;
-    }
-    return "";
+    static const std::string found = [] {  // the executable does not move while it runs
+        std::error_code ec;
+        fs::path dir = fs::read_symlink("/proc/self/exe", ec).parent_path();
+        for (; !ec && !dir.empty(); dir = dir.parent_path()) {
+            if (fs::is_regular_file(dir / "experiments" / "quickstart.json", ec) &&
+                fs::is_regular_file(dir / "harness" / "main.cpp", ec))
+                return dir.string();
+            if (dir == dir.root_path()) break;
+        }
+        return std::string();
+    }();
+    return found;
 }
 
 bool is_inside(const std::string& path, const std::string& dir) {

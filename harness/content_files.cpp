@@ -85,11 +85,11 @@ json named_file_hashes(const std::vector<ParamSpec>& specs, const Params& params
         return p.is_relative() && !origin.work_dir.empty() ? fs::path(origin.work_dir) / p : p;
     };
     json files = json::object();
-    const std::string repo = repository_root();
     for (const auto& spec : specs) {
         if (spec.content == ParamContent::none || !params.values().contains(spec.name)) continue;
         const std::string value = params.str(spec.name);
         if (spec.content == ParamContent::command) {
+            const std::string repo = repository_root();
             for (const auto& w : command_words(value)) {
                 const fs::path p = at_work(w);
                 if (!regular_file(p)) continue;
