@@ -23,9 +23,8 @@ std::vector<std::string> command_words(const std::string& command) {
     auto end_word = [&] {
         if (in_word && !placeholder && !written && !word.empty()) {
             const size_t eq = word.find('=');
-            words.push_back(word.rfind("-", 0) == 0 && eq != std::string::npos
-                                ? word.substr(eq + 1)
-                                : word);
+            words.push_back(word.rfind("-", 0) == 0 && eq != std::string::npos ? word.substr(eq + 1)
+                                                                               : word);
         }
         word.clear(), in_word = placeholder = written = false;
     };
@@ -41,7 +40,8 @@ std::vector<std::string> command_words(const std::string& command) {
             begin_word();
             quote = c;
         } else if (c == '>') {
-            if (in_word && !word.empty() && word.find_first_not_of("0123456789") == std::string::npos)
+            if (in_word && !word.empty() &&
+                word.find_first_not_of("0123456789") == std::string::npos)
                 word.clear(), in_word = false;  // a file descriptor: 2>&1
             end_word();
             after_redirect = true;

@@ -105,7 +105,8 @@ ojson rescore_run(const Plan& plan, const Run& run, ojson record, const ExecOpti
         }
         score(run, *item, *out, opt.threads, metrics, record);
     });
-    if (record["status"] != "ok") record["error"] = "rescore: " + record["error"].get<std::string>();
+    if (record["status"] != "ok")
+        record["error"] = "rescore: " + record["error"].get<std::string>();
     if (!record.contains("rescored")) record["rescored"] = ojson::array();
     record["rescored"].push_back(note);
     return record;

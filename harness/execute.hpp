@@ -11,15 +11,15 @@ class DatasetCache;
 class StageCache;
 
 struct ExecOptions {
-    int threads = 1;           // Context::threads of the stages and metrics
-    std::string out_dir;       // results folder: where --keep-outputs keeps the outputs
-    bool keep_outputs = false; // keep the chain's outputs (harness/outputs.hpp) in the record
+    int threads = 1;            // Context::threads of the stages and metrics
+    std::string out_dir;        // results folder: where --keep-outputs keeps the outputs
+    bool keep_outputs = false;  // keep the chain's outputs (harness/outputs.hpp) in the record
 };
 
 /// The record of `run`, its item from `items`, and its cloud-stage and detector outputs from
 /// `stages` when given (harness/stage_cache.hpp; the record is the same either way).
-ojson execute_run(const Plan& plan, const Run& run, const ExecOptions& options,
-                  DatasetCache& items, StageCache* stages = nullptr);
+ojson execute_run(const Plan& plan, const Run& run, const ExecOptions& options, DatasetCache& items,
+                  StageCache* stages = nullptr);
 /// Same, with the run's own item cache and no stage cache.
 ojson execute_run(const Plan& plan, const Run& run, int threads);
 

@@ -37,7 +37,8 @@ RunLimits read_limits(const ojson& l, const std::string& file, const std::string
     if (!l.is_object()) fail(file, p, "expected an object {\"wall_s\": s, \"memory_mb\": MiB}");
     check_keys(l, {"wall_s", "memory_mb"}, file, p);
     RunLimits out;
-    for (const auto& [key, field] : {std::pair{"wall_s", &out.wall_s}, {"memory_mb", &out.memory_mb}}) {
+    for (const auto& [key, field] :
+         {std::pair{"wall_s", &out.wall_s}, {"memory_mb", &out.memory_mb}}) {
         if (!l.contains(key)) continue;
         const ojson& v = l[key];
         if (!v.is_number() || !(v.get<double>() > 0))
@@ -158,8 +159,8 @@ StageConfig make_stage(const Entry& e, const std::string& stage, const json& com
     c.info = Registry::get().method(e.name);
     c.params =
         resolve_params(c.info->params, resolved_given(e, stage, combo), file + ": " + e.pointer);
-    c.files = named_file_hashes(c.info->params, c.params, origin,
-                                file + ": " + e.pointer + "/params");
+    c.files =
+        named_file_hashes(c.info->params, c.params, origin, file + ": " + e.pointer + "/params");
     c.limits = entry_limits(e, file);
     ojson values = param_axes(c.params);
     values["method"] = c.method;
@@ -282,7 +283,8 @@ void add_run(Plan& plan, const DatasetConfig& d, const std::vector<StageConfig>&
     bool wall = false, memory = false;
     for (const auto& l : own) {
         if (!l) continue;
-        if (l->wall_s > 0) r.limits.wall_s = wall ? std::max(r.limits.wall_s, l->wall_s) : l->wall_s;
+        if (l->wall_s > 0)
+            r.limits.wall_s = wall ? std::max(r.limits.wall_s, l->wall_s) : l->wall_s;
         if (l->memory_mb > 0)
             r.limits.memory_mb = memory ? std::max(r.limits.memory_mb, l->memory_mb) : l->memory_mb;
         wall = wall || l->wall_s > 0, memory = memory || l->memory_mb > 0;
@@ -429,8 +431,7 @@ Plan make_plan(const ojson& m, const std::string& file, const std::optional<Plan
                     stages.clear();
                     for (size_t s = 0; s < plan.stage_names.size(); ++s)
                         stages.push_back(make_stage(entries[plan.stage_names[s]][pos[s]],
-                                                    plan.stage_names[s], combo, file,
-                                                    plan.origin));
+                                                    plan.stage_names[s], combo, file, plan.origin));
                     check_chain(stages, file);
                     add_run(plan, d, stages, file, seen);
                     size_t s = plan.stage_names.size();

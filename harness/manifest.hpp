@@ -4,12 +4,13 @@
 // Top-level keys: name (required), seed, description, dataset | datasets, stages, sweep,
 // metrics, tables, plots, limits (plan.hpp RunLimits). A method entry is {"method", "label",
 // "params", "grid", "zip", "limits"}; a dataset entry is the same with "generator" instead of
-// "method", plus optional "pairs": {"gap": G} pairs view i with view i+G; {"max_distance_m": D, "min_distance_m": d} pairs every
-// i < j whose positions are d <= |t_i - t_j| < D apart; "limit": N keeps N of them, evenly
-// spread. Pairs need a sequence generator (DatasetInfo::poses). `grid` is a cartesian product,
-// `zip` varies its lists together, `sweep` ({"stage.param": [..]}, also "dataset.param") crosses
-// every entry of the named stage. Labels may name parameters in braces ("GNG {neurons}n").
-// Every error is a pcb::ManifestError "<file>: <JSON pointer>: <what was expected>".
+// "method", plus optional "pairs": {"gap": G} pairs view i with view i+G; {"max_distance_m": D,
+// "min_distance_m": d} pairs every i < j whose positions are d <= |t_i - t_j| < D apart; "limit": N
+// keeps N of them, evenly spread. Pairs need a sequence generator (DatasetInfo::poses). `grid` is a
+// cartesian product, `zip` varies its lists together, `sweep` ({"stage.param": [..]}, also
+// "dataset.param") crosses every entry of the named stage. Labels may name parameters in braces
+// ("GNG {neurons}n"). Every error is a pcb::ManifestError "<file>: <JSON pointer>: <what was
+// expected>".
 #pragma once
 
 #include <optional>

@@ -77,7 +77,8 @@ std::string write_blob(const std::string& out_dir, const std::string& bytes) {
 std::string read_blob(const std::string& out_dir, const std::string& sha) {
     const std::string path = (fs::path(outputs_dir(out_dir)) / (sha + ".bin")).string();
     std::string bytes = read_file(path);
-    if (sha256_hex(bytes) != sha) throw Error(path + ": damaged (its content no longer hashes to its name)");
+    if (sha256_hex(bytes) != sha)
+        throw Error(path + ": damaged (its content no longer hashes to its name)");
     return bytes;
 }
 

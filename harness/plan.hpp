@@ -100,7 +100,7 @@ struct Plan {
     PlanOrigin origin;
     uint64_t seed = 0;
     RunLimits limits;  // the manifest's top-level "limits" (each run's own are in Run::limits)
-    ojson manifest;  // as read
+    ojson manifest;    // as read
     std::vector<std::string> stage_names;
     std::vector<std::string> axis_names;  // every axis key of the runs, in first-seen order
     std::vector<MetricSpec> metrics;

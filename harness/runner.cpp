@@ -140,13 +140,15 @@ void run_in_process(const Plan& plan, const RunOptions& opt, const std::vector<J
                 continue;
             }
             const auto t0 = Clock::now();
-            ojson record = job.stored ? rescore_run(plan, *job.run, *job.stored, exec, cache, &stages)
-                                      : execute_run(plan, *job.run, exec, cache, &stages);
+            ojson record = job.stored
+                               ? rescore_run(plan, *job.run, *job.stored, exec, cache, &stages)
+                               : execute_run(plan, *job.run, exec, cache, &stages);
             release(*job.run);
             sweep.end(job, record, seconds_since(t0));
         }
     };
-    const int n = std::max(1, std::min<int>(opt.jobs, static_cast<int>(std::max<size_t>(jobs.size(), 1))));
+    const int n =
+        std::max(1, std::min<int>(opt.jobs, static_cast<int>(std::max<size_t>(jobs.size(), 1))));
     std::vector<std::thread> pool;
     for (int j = 1; j < n; ++j) pool.emplace_back(worker);
     worker();
@@ -168,8 +170,9 @@ public:
             groups_[it->second].push_back(i);
         }
         exe_ = opt.worker_exe.empty() ? self_executable() : opt.worker_exe;
-        disk_ = (fs::path(opt.out_dir) / "stage_cache" / (host_name() + "-" + std::to_string(getpid())))
-                    .string();
+        disk_ =
+            (fs::path(opt.out_dir) / "stage_cache" / (host_name() + "-" + std::to_string(getpid())))
+                .string();
         std::error_code ec;
         fs::create_directories(disk_, ec);
         if (ec) disk_.clear();  // no disk tier: each worker computes for itself
@@ -261,8 +264,9 @@ private:
                 if (!slot.worker) {
                     try {
                         slot.worker = std::make_unique<Worker>(
-                            exe_, std::vector<std::string>{opt_.out_dir, std::to_string(opt_.threads),
-                                                           opt_.keep_outputs ? "1" : "0", disk_});
+                            exe_,
+                            std::vector<std::string>{opt_.out_dir, std::to_string(opt_.threads),
+                                                     opt_.keep_outputs ? "1" : "0", disk_});
                     } catch (const std::exception& e) {
                         sweep_.end(job,
                                    failure_record(plan_, *job.run, "crashed", e.what(),
@@ -327,12 +331,13 @@ private:
         const int status = slot.worker->reap();
         if (slot.job) {
             const Job& job = jobs_[*slot.job];
-            finish_job(s, failure_record(plan_, *job.run, "crashed",
-                                         "the run's worker process died from " +
-                                             describe_wait_status(status) +
-                                             " (core dumps are off in workers; rerun it with "
-                                             "`pcbench run --in-process` under a debugger)",
-                                         opt_.threads, slot.start_iso),
+            finish_job(s,
+                       failure_record(plan_, *job.run, "crashed",
+                                      "the run's worker process died from " +
+                                          describe_wait_status(status) +
+                                          " (core dumps are off in workers; rerun it with "
+                                          "`pcbench run --in-process` under a debugger)",
+                                      opt_.threads, slot.start_iso),
                        status);
         }
         slot.worker.reset();
@@ -349,7 +354,8 @@ private:
         std::string status, error;
         if (run.limits.wall_s > 0 && elapsed > run.limits.wall_s) {
             status = "timeout";
-            error = "the run passed its wall-time limit of " + format_value(ojson(run.limits.wall_s)) +
+            error = "the run passed its wall-time limit of " +
+                    format_value(ojson(run.limits.wall_s)) +
                     " s (limits.wall_s) and its worker process was killed";
         } else if (run.limits.memory_mb > 0 && bytes > run.limits.memory_mb * 1048576.0) {
             status = "out_of_memory";
@@ -424,7 +430,8 @@ RunSummary run_plan(const Plan& plan, const RunOptions& opt) {
     Sweep sweep(plan, opt, summary, jobs.size());
     if (opt.isolate && !jobs.empty()) {
         // A worker that dies while we write to it must not take this process with it.
-        struct sigaction ignore {}, old {};
+        struct sigaction ignore {
+        }, old{};
         ignore.sa_handler = SIG_IGN;
         sigaction(SIGPIPE, &ignore, &old);
         {

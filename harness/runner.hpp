@@ -2,9 +2,9 @@
 // Each run is isolated (an exception becomes a `failed` record and the sweep goes on:
 // harness/execute.hpp), each record is written atomically, and runs stored as ok are skipped on
 // resume — unless the plan has metrics they were not scored with (a metric added to the
-// manifest): then only those are computed (execute.hpp rescore_run) and merged into the record. Several processes may share one folder: each run is claimed first (harness/claims.hpp)
-// and left to the process that holds it. Seeds come from the plan, never from the order of
-// execution.
+// manifest): then only those are computed (execute.hpp rescore_run) and merged into the record.
+// Several processes may share one folder: each run is claimed first (harness/claims.hpp) and left
+// to the process that holds it. Seeds come from the plan, never from the order of execution.
 #pragma once
 
 #include <atomic>
@@ -22,7 +22,7 @@ struct RunOptions {
     int threads = 1;      // Context::threads of each run's stages and metrics
     int shard_index = 0;  // this process runs the runs whose id falls in shard I of N
     int shard_count = 1;
-    bool resume = true;    // skip run ids already stored with status ok (scoring what they lack)
+    bool resume = true;  // skip run ids already stored with status ok (scoring what they lack)
     /// Keep each run's stage outputs under DIR/outputs (harness/outputs.hpp), so a metric added
     /// later is computed from them.
     bool keep_outputs = false;
@@ -33,7 +33,7 @@ struct RunOptions {
     /// default; off = threads of this process (`--in-process`), the same records.
     bool isolate = false;
     std::string worker_exe;  // the worker executable; empty = this one (/proc/self/exe)
-    bool progress = true;  // progress on stderr (a live line on a terminal, plain lines else)
+    bool progress = true;    // progress on stderr (a live line on a terminal, plain lines else)
     /// When set and it becomes true (SIGINT/SIGTERM), no further run starts; the runs in flight
     /// finish and are stored, so a rerun completes the sweep.
     const std::atomic<bool>* stop = nullptr;

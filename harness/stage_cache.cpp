@@ -31,7 +31,8 @@ std::string get_bytes(const std::string& b, size_t& at, const std::string& where
 }  // namespace
 
 std::string StageCache::encode(const StageOutput& o) {
-    json head = {{"seconds", o.seconds}, {"counts", o.counts}, {"keypoints", o.keypoints.has_value()}};
+    json head = {
+        {"seconds", o.seconds}, {"counts", o.counts}, {"keypoints", o.keypoints.has_value()}};
     std::string out(kMagic, 8);
     const std::string h = head.dump();
     put_u64(out, h.size());

@@ -216,9 +216,12 @@ TEST(Isolation, SameRecordsIsolatedAndInProcess) {
         const RunSummary s = run_plan(plan, opt);
         EXPECT_EQ(s.ok, 12u) << name;
         const size_t n = count_calls();
-        if (jobs == 1) EXPECT_EQ(n, 4u) << name << ": one call per distinct scan";
-        else EXPECT_LE(n, 6u) << name << ": at most one per scan and worker";
-        for (const auto& [id, rec] : load_records(opt.out_dir)) results[name][id] = test::comparable(rec);
+        if (jobs == 1)
+            EXPECT_EQ(n, 4u) << name << ": one call per distinct scan";
+        else
+            EXPECT_LE(n, 6u) << name << ": at most one per scan and worker";
+        for (const auto& [id, rec] : load_records(opt.out_dir))
+            results[name][id] = test::comparable(rec);
         EXPECT_FALSE(std::filesystem::exists(opt.out_dir + "/stage_cache")) << "left behind";
     }
     unsetenv("PCB_TEST_CALL_LOG");
@@ -292,8 +295,8 @@ TEST(IsolationCli, ListsRunsThatAreNotOk) {
          "params": {"command": "sleep 30; cp {input} {output}", "input_format": "xyz"}}]},
       "metrics": ["points_out"]})");
     const auto t0 = std::chrono::steady_clock::now();
-    const auto r = test::run_command({PCB_CLI, "run", dir.file("m.json"), "--out", dir.file("out"),
-                                      "--jobs", "2", "-q"});
+    const auto r = test::run_command(
+        {PCB_CLI, "run", dir.file("m.json"), "--out", dir.file("out"), "--jobs", "2", "-q"});
     const double wall =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     EXPECT_EQ(r.status, 1) << r.output;

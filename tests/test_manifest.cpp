@@ -531,10 +531,11 @@ TEST(ManifestErrors, LimitsAreCheckedWithTheirPointer) {
                          "/limits/wall_s", {"expected a number > 0", "-1"}));
     EXPECT_TRUE(fails_at(with(base(), "/limits", ojson::parse(R"({"wall": 3})")), "/limits/wall",
                          {"unknown key", "wall_s, memory_mb"}));
-    EXPECT_TRUE(fails_at(with(base(), "/stages/filter/1/limits", ojson::parse(R"({"memory_mb": "x"})")),
-                         "/stages/filter/1/limits/memory_mb", {"expected a number > 0"}));
-    EXPECT_TRUE(fails_at(with(base(), "/dataset/limits", 5), "/dataset/limits",
-                         {"expected an object"}));
+    EXPECT_TRUE(
+        fails_at(with(base(), "/stages/filter/1/limits", ojson::parse(R"({"memory_mb": "x"})")),
+                 "/stages/filter/1/limits/memory_mb", {"expected a number > 0"}));
+    EXPECT_TRUE(
+        fails_at(with(base(), "/dataset/limits", 5), "/dataset/limits", {"expected an object"}));
     // Limits are not part of the run id.
     EXPECT_EQ(ids(plan_of(with(base(), "/limits", ojson::parse(R"({"wall_s": 9})")))),
               ids(plan_of(base())));

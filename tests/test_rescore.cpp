@@ -224,10 +224,10 @@ TEST(RescoreOutputs, CloudsAndKeypointsRoundTripBitForBit) {
 // Files named by an external command enter the run id.
 
 TEST(ContentFiles, CommandWordsSkipPlaceholdersAndWrittenFiles) {
-    EXPECT_EQ(command_words("/usr/bin/python3 'my dir/a.py' {input} {output} --model=m.pt "
-                            "--k {k} > log.txt 2>&1 < in.txt; x$HOME"),
-              (std::vector<std::string>{"/usr/bin/python3", "my dir/a.py", "m.pt", "--k",
-                                        "in.txt"}));
+    EXPECT_EQ(
+        command_words("/usr/bin/python3 'my dir/a.py' {input} {output} --model=m.pt "
+                      "--k {k} > log.txt 2>&1 < in.txt; x$HOME"),
+        (std::vector<std::string>{"/usr/bin/python3", "my dir/a.py", "m.pt", "--k", "in.txt"}));
     EXPECT_EQ(command_words("sh -c \"cat b.txt\" >>out"),
               (std::vector<std::string>{"sh", "-c", "cat b.txt"}));
 }
