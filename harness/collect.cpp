@@ -1,5 +1,6 @@
 #include "harness/collect.hpp"
 
+#include <cmath>
 #include <set>
 #include <sstream>
 
@@ -7,28 +8,22 @@
 
 namespace pcb {
 
-std::vector<ojson> plan_records(const Plan& plan, const std::map<std::string, ojson>& stored) {
-    std::vector<ojson> out;
+std::vector<RunRecord> plan_records(const Plan& plan,
+                                    const std::map<std::string, RunRecord>& stored) {
+    std::vector<RunRecord> out;
     for (const auto& run : plan.runs) {
         auto it = stored.find(run.run_id);
+        RunRecord r;
         if (it != stored.end()) {
-            // Labels and order are not part of the run id: take them from the current plan.
-            ojson r = it->second;
-            r["axes"] = run.axes;
-            r["index"] = run.index;
-            out.push_back(std::move(r));
-            continue;
+            r = it->second;
+        } else {
+            r.run_id = run.run_id;
+            r.status = status::missing;
         }
-        ojson stub;
-        stub["run_id"] = run.run_id;
-        stub["index"] = run.index;
-        stub["status"] = "missing";
-        stub["error"] = nullptr;
-        stub["axes"] = run.axes;
-        stub["metrics"] = ojson::object();
-        stub["timings_s"] = ojson::object();
-        stub["counts"] = ojson::object();
-        out.push_back(stub);
+        // Labels and order are not part of the run id: take them from the current plan.
+        r.axes = run.axes;
+        r.index = run.index;
+        out.push_back(std::move(r));
     }
     return out;
 }
@@ -51,22 +46,23 @@ std::string cell(const ojson& v) {
     return csv_field(v.dump());
 }
 
-std::vector<std::string> union_keys(const std::vector<ojson>& records, const char* field) {
+std::vector<std::string> union_keys(const std::vector<RunRecord>& records,
+                                    NamedValues RunRecord::*field) {
     std::vector<std::string> keys;
     std::set<std::string> seen;
     for (const auto& r : records)
-        if (r.contains(field))
-            for (const auto& [k, v] : r[field].items())
-                if (seen.insert(k).second) keys.push_back(k);
+        for (const auto& [k, v] : r.*field)
+            if (seen.insert(k).second) keys.push_back(k);
     return keys;
 }
 
 }  // namespace
 
-void write_runs_csv(const std::string& path, const Plan& plan, const std::vector<ojson>& records) {
-    const auto metric_keys = union_keys(records, "metrics");
-    const auto timing_keys = union_keys(records, "timings_s");
-    const auto count_keys = union_keys(records, "counts");
+void write_runs_csv(const std::string& path, const Plan& plan,
+                    const std::vector<RunRecord>& records) {
+    const auto metric_keys = union_keys(records, &RunRecord::metrics);
+    const auto timing_keys = union_keys(records, &RunRecord::timings_s);
+    const auto count_keys = union_keys(records, &RunRecord::counts);
     std::ostringstream out;
     out << "run_id,status,index";
     for (const auto& a : plan.axis_names) out << "," << csv_field(a);
@@ -74,19 +70,18 @@ void write_runs_csv(const std::string& path, const Plan& plan, const std::vector
     for (const auto& k : timing_keys) out << "," << csv_field("timings_s." + k);
     for (const auto& k : count_keys) out << "," << csv_field("counts." + k);
     out << ",error\n";
+    auto number = [](const std::optional<double>& v, bool count) {
+        if (!v || std::isnan(*v)) return std::string();  // NaN: JSON null in the record
+        return count ? format_count(*v) : format_number(*v);
+    };
     for (const auto& r : records) {
-        out << r["run_id"].get<std::string>() << "," << r["status"].get<std::string>() << ","
-            << r["index"].dump();
+        out << r.run_id << "," << r.status << "," << r.index;
         for (const auto& a : plan.axis_names)
-            out << "," << (r["axes"].contains(a) ? cell(r["axes"][a]) : "");
-        for (const auto& k : metric_keys)
-            out << "," << (r["metrics"].contains(k) ? cell(r["metrics"][k]) : "");
-        for (const auto& k : timing_keys)
-            out << "," << (r["timings_s"].contains(k) ? cell(r["timings_s"][k]) : "");
-        for (const auto& k : count_keys)
-            out << "," << (r["counts"].contains(k) ? cell(r["counts"][k]) : "");
-        out << "," << (r["error"].is_string() ? csv_field(r["error"].get<std::string>()) : "")
-            << "\n";
+            out << "," << (r.axes.contains(a) ? cell(r.axes[a]) : "");
+        for (const auto& k : metric_keys) out << "," << number(r.metrics.get(k), false);
+        for (const auto& k : timing_keys) out << "," << number(r.timings_s.get(k), false);
+        for (const auto& k : count_keys) out << "," << number(r.counts.get(k), true);
+        out << "," << (r.error ? csv_field(*r.error) : "") << "\n";
     }
     atomic_write_string(path, out.str());
 }

@@ -158,7 +158,7 @@ int report(const std::string& dir, const std::string& formats) {
         start = comma + 1;
     }
     size_t missing = 0;
-    for (const auto& r : records) missing += r["status"] != "ok";
+    for (const auto& r : records) missing += !r.ok();
     const auto tables = build_tables(p, records);
     std::cout << write_tables(dir, tables, list);
     if (p.tables.empty())

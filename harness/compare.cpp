@@ -39,7 +39,7 @@ Tolerance tolerance_for(const ojson& policy, const std::string& name) {
 
 }  // namespace
 
-ojson make_baseline(const Plan& plan, const std::vector<ojson>& records) {
+ojson make_baseline(const Plan& plan, const std::vector<RunRecord>& records) {
     ojson b;
     b["schema"] = kBaselineSchema;
     b["experiment"] = plan.name;
@@ -55,22 +55,21 @@ ojson make_baseline(const Plan& plan, const std::vector<ojson>& records) {
         {"abs_tol", 1e-9}, {"rel_tol", 1e-6}, {"ignore", ignore}, {"metrics", ojson::object()}};
     b["runs"] = ojson::object();
     for (const auto& r : records) {
-        if (r["status"] != "ok") continue;
+        if (!r.ok()) continue;
         ojson metrics = ojson::object();
-        for (const auto& [k, v] : r["metrics"].items())
+        for (const auto& [k, v] : r.metrics)
             if (!ignored(b["policy"], k)) metrics[k] = v;
-        b["runs"][r["run_id"].get<std::string>()] = {{"label", run_label(r["axes"])},
-                                                     {"metrics", metrics}};
+        b["runs"][r.run_id] = {{"label", run_label(r.axes)}, {"metrics", metrics}};
     }
     return b;
 }
 
 namespace {
-CompareResult compare_checked(const std::vector<ojson>& records, const ojson& baseline,
+CompareResult compare_checked(const std::vector<RunRecord>& records, const ojson& baseline,
                               const std::string& baseline_file);
 }  // namespace
 
-CompareResult compare_to_baseline(const std::vector<ojson>& records, const ojson& baseline,
+CompareResult compare_to_baseline(const std::vector<RunRecord>& records, const ojson& baseline,
                                   const std::string& baseline_file) {
     try {
         return compare_checked(records, baseline, baseline_file);
@@ -80,7 +79,7 @@ CompareResult compare_to_baseline(const std::vector<ojson>& records, const ojson
 }
 
 namespace {
-CompareResult compare_checked(const std::vector<ojson>& records, const ojson& baseline,
+CompareResult compare_checked(const std::vector<RunRecord>& records, const ojson& baseline,
                               const std::string& baseline_file) {
     const bool is_baseline = baseline.is_object() && baseline.contains("schema") &&
                              baseline["schema"].is_string() &&
@@ -90,34 +89,33 @@ CompareResult compare_checked(const std::vector<ojson>& records, const ojson& ba
         throw Error(baseline_file + ": not a pcbench baseline (expected \"schema\": \"" +
                     kBaselineSchema + "\" and a \"runs\" object)");
     const ojson policy = baseline.value("policy", ojson::object());
-    std::map<std::string, const ojson*> by_id;
-    for (const auto& r : records) by_id[r["run_id"].get<std::string>()] = &r;
+    std::map<std::string, const RunRecord*> by_id;
+    for (const auto& r : records) by_id[r.run_id] = &r;
     CompareResult res;
     std::ostringstream rows, improved;
     for (const auto& [id, base] : baseline["runs"].items()) {
         const std::string label = base.value("label", "");
         auto it = by_id.find(id);
-        if (it == by_id.end() || (*it->second)["status"] != "ok") {
+        if (it == by_id.end() || !it->second->ok()) {
             ++res.regressions, ++res.missing;
-            const std::string why = it == by_id.end()
-                                        ? "run missing"
-                                        : "run " + (*it->second)["status"].get<std::string>();
+            const std::string why = it == by_id.end() ? "run missing" : "run " + it->second->status;
             rows << "| " << id << " | " << label << " | (all) | — | — | " << why << " |\n";
             continue;
         }
-        const ojson& cur = (*it->second)["metrics"];
+        const NamedValues& cur = it->second->metrics;
         const ojson base_metrics = base.value("metrics", ojson::object());
         for (const auto& [name, bv] : base_metrics.items()) {
             if (ignored(policy, name) || !bv.is_number()) continue;
             ++res.checked;
             const double b = bv.get<double>();
-            if (!cur.contains(name) || !cur[name].is_number()) {
+            const std::optional<double> value = cur.get(name);
+            if (!value || std::isnan(*value)) {  // NaN: null in the record, as no value
                 ++res.regressions, ++res.missing;
                 rows << "| " << id << " | " << label << " | " << name << " | " << format_number(b)
                      << " | — | value missing |\n";
                 continue;
             }
-            const double c = cur[name].get<double>();
+            const double c = *value;
             const Tolerance t = tolerance_for(policy, name);
             const double tol = std::max(t.abs_tol, t.rel_tol * std::fabs(b));
             const MetricOutput* out = Registry::get().output_for(name);

@@ -16,20 +16,21 @@
 #include <vector>
 
 #include "harness/manifest.hpp"
+#include "harness/record.hpp"
 
 namespace pcb {
 
 inline constexpr const char* kBaselineSchema = "pcbench-baseline/1";
 
 /// Baseline of the ok records, with the default policy (timing values ignored).
-ojson make_baseline(const Plan& plan, const std::vector<ojson>& records);
+ojson make_baseline(const Plan& plan, const std::vector<RunRecord>& records);
 
 struct CompareResult {
     size_t checked = 0, regressions = 0, improvements = 0, missing = 0, new_runs = 0;
     std::string markdown;
 };
 
-CompareResult compare_to_baseline(const std::vector<ojson>& records, const ojson& baseline,
+CompareResult compare_to_baseline(const std::vector<RunRecord>& records, const ojson& baseline,
                                   const std::string& baseline_file);
 
 }  // namespace pcb

@@ -12,21 +12,15 @@ namespace pcb {
 
 namespace {
 
-ojson base_record(const Plan& plan, const Run& run) {
-    ojson r;
-    r["schema"] = kRecordSchema;
-    r["run_id"] = run.run_id;
-    r["experiment"] = plan.name;
-    r["index"] = run.index;
-    r["status"] = "ok";
-    r["error"] = nullptr;
-    r["axes"] = run.axes;
-    r["metrics"] = ojson::object();
-    r["timings_s"] = ojson::object();
-    r["counts"] = ojson::object();
-    r["seed"] = run.seed;
-    r["data_seed"] = run.data_seed;
-    if (run.dataset.is_view_pair()) r["data_seed_b"] = run.data_seed_b;
+RunRecord base_record(const Plan& plan, const Run& run) {
+    RunRecord r;
+    r.run_id = run.run_id;
+    r.experiment = plan.name;
+    r.index = run.index;
+    r.axes = run.axes;
+    r.seed = run.seed;
+    r.data_seed = run.data_seed;
+    if (run.dataset.is_view_pair()) r.data_seed_b = run.data_seed_b;
     return r;
 }
 
@@ -34,57 +28,54 @@ ojson base_record(const Plan& plan, const Run& run) {
 // method's command (methods/external) keeps what it printed; a timeout has its own status
 // (rerun on resume like any status other than ok).
 template <class Body>
-void recording_failure(ojson& record, Body body) {
+void recording_failure(RunRecord& record, Body body) {
     try {
         body();
     } catch (const ProcessError& e) {
-        record["status"] = e.timed_out() ? "timeout" : "failed";
-        record["error"] = e.what();
-        record["process"] = {{"command", e.command()},    {"exit_status", e.exit_status()},
-                             {"signal", e.signal()},      {"timed_out", e.timed_out()},
-                             {"stdout", e.stdout_tail()}, {"stderr", e.stderr_tail()}};
+        record.fail(e.timed_out() ? status::timeout : status::failed, e.what());
+        record.process = {{"command", e.command()},    {"exit_status", e.exit_status()},
+                          {"signal", e.signal()},      {"timed_out", e.timed_out()},
+                          {"stdout", e.stdout_tail()}, {"stderr", e.stderr_tail()}};
     } catch (const std::exception& e) {
-        record["status"] = "failed";
-        record["error"] = e.what();
+        record.fail(status::failed, e.what());
     }
 }
 
 }  // namespace
 
-ojson execute_run(const Plan& plan, const Run& run, const ExecOptions& opt, DatasetCache& cache,
-                  StageCache* stages) {
+RunRecord execute_run(const Plan& plan, const Run& run, const ExecOptions& opt, DatasetCache& cache,
+                      StageCache* stages) {
     const std::string start = utc_now_iso();
-    ojson record = base_record(plan, run);
+    RunRecord record = base_record(plan, run);
     recording_failure(record, [&] {
         const auto t0 = Clock::now();
         std::shared_ptr<const DatasetItem> item = cache.get(run);
-        record["timings_s"]["dataset"] = seconds_since(t0);
+        record.timings_s.set("dataset", seconds_since(t0));
         const ChainOutputs out = run_chain(run, *item, opt.threads, record, stages);
         score(run, *item, out, opt.threads, all_metrics(plan), record);
-        if (opt.keep_outputs) record["outputs"] = store_outputs(opt.out_dir, out);
+        if (opt.keep_outputs) record.outputs = store_outputs(opt.out_dir, out);
     });
-    record["provenance"] = provenance(opt.threads, run.seed, start, utc_now_iso());
+    record.provenance = provenance(opt.threads, run.seed, start, utc_now_iso());
     return record;
 }
 
-ojson failure_record(const Plan& plan, const Run& run, const std::string& status,
-                     const std::string& error, int threads, const std::string& start_iso) {
-    ojson record = base_record(plan, run);
-    record["status"] = status;
-    record["error"] = error;
-    record["provenance"] = provenance(threads, run.seed, start_iso, utc_now_iso());
+RunRecord failure_record(const Plan& plan, const Run& run, const std::string& status,
+                         const std::string& error, int threads, const std::string& start_iso) {
+    RunRecord record = base_record(plan, run);
+    record.fail(status, error);
+    record.provenance = provenance(threads, run.seed, start_iso, utc_now_iso());
     return record;
 }
 
-ojson execute_run(const Plan& plan, const Run& run, int threads) {
+RunRecord execute_run(const Plan& plan, const Run& run, int threads) {
     DatasetCache cache({&run});
     ExecOptions opt;
     opt.threads = threads;
     return execute_run(plan, run, opt, cache);
 }
 
-ojson rescore_run(const Plan& plan, const Run& run, ojson record, const ExecOptions& opt,
-                  DatasetCache& cache, StageCache* stages) {
+RunRecord rescore_run(const Plan& plan, const Run& run, RunRecord record, const ExecOptions& opt,
+                      DatasetCache& cache, StageCache* stages) {
     const auto metrics = missing_metrics(plan, record);
     if (metrics.empty()) return record;
     ojson note = {{"at", utc_now_iso()}, {"metrics", ojson::array()}};
@@ -96,19 +87,18 @@ ojson rescore_run(const Plan& plan, const Run& run, ojson record, const ExecOpti
         note["from"] = out ? "kept outputs" : "stages run again";
         if (!out) {
             note["why"] = why;
-            ojson scratch = {{"counts", ojson::object()}, {"timings_s", ojson::object()}};
+            RunRecord scratch;
             out = run_chain(run, *item, opt.threads, scratch, stages);
             // The stages' times a timing metric reads are the stored run's own.
             for (auto& [stage, t] : out->stage_time_s)
-                if (record["timings_s"].contains(stage)) t = record["timings_s"][stage];
-            if (opt.keep_outputs) record["outputs"] = store_outputs(opt.out_dir, *out);
+                if (const auto stored = record.timings_s.get(stage)) t = *stored;
+            if (opt.keep_outputs) record.outputs = store_outputs(opt.out_dir, *out);
         }
         score(run, *item, *out, opt.threads, metrics, record);
     });
-    if (record["status"] != "ok")
-        record["error"] = "rescore: " + record["error"].get<std::string>();
-    if (!record.contains("rescored")) record["rescored"] = ojson::array();
-    record["rescored"].push_back(note);
+    if (!record.ok()) record.error = "rescore: " + record.error.value_or("");
+    if (!record.rescored.is_array()) record.rescored = ojson::array();
+    record.rescored.push_back(note);
     return record;
 }
 

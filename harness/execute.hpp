@@ -4,6 +4,7 @@
 #pragma once
 
 #include "harness/plan.hpp"
+#include "harness/record.hpp"
 
 namespace pcb {
 
@@ -18,15 +19,15 @@ struct ExecOptions {
 
 /// The record of `run`, its item from `items`, and its cloud-stage and detector outputs from
 /// `stages` when given (harness/stage_cache.hpp; the record is the same either way).
-ojson execute_run(const Plan& plan, const Run& run, const ExecOptions& options, DatasetCache& items,
-                  StageCache* stages = nullptr);
+RunRecord execute_run(const Plan& plan, const Run& run, const ExecOptions& options,
+                      DatasetCache& items, StageCache* stages = nullptr);
 /// Same, with the run's own item cache and no stage cache.
-ojson execute_run(const Plan& plan, const Run& run, int threads);
+RunRecord execute_run(const Plan& plan, const Run& run, int threads);
 
 /// The record of a run that ended without its own record (its worker crashed or was killed at a
 /// limit): `status` (crashed, timeout, out_of_memory) and `error`, the rest as execute_run's.
-ojson failure_record(const Plan& plan, const Run& run, const std::string& status,
-                     const std::string& error, int threads, const std::string& start_iso);
+RunRecord failure_record(const Plan& plan, const Run& run, const std::string& status,
+                         const std::string& error, int threads, const std::string& start_iso);
 
 /// `stored` (a record of `run` with status ok) with the plan's metrics it lacks computed
 /// (pipeline.hpp missing_metrics): from its kept outputs when it has them (harness/outputs.hpp),
@@ -34,7 +35,8 @@ ojson failure_record(const Plan& plan, const Run& run, const std::string& status
 /// that a timing metric reads are the stored ones). Every value the record held stays as it
 /// was; "rescored" lists what was added and from where. A failure gives status failed with the
 /// error, so the run is run afresh on resume.
-ojson rescore_run(const Plan& plan, const Run& run, ojson stored, const ExecOptions& options,
-                  DatasetCache& items, StageCache* stages = nullptr);
+RunRecord rescore_run(const Plan& plan, const Run& run, RunRecord stored,
+                      const ExecOptions& options, DatasetCache& items,
+                      StageCache* stages = nullptr);
 
 }  // namespace pcb

@@ -163,13 +163,13 @@ ojson store_outputs(const std::string& out_dir, const ChainOutputs& out) {
     return o;
 }
 
-std::optional<ChainOutputs> load_outputs(const std::string& out_dir, const ojson& record,
+std::optional<ChainOutputs> load_outputs(const std::string& out_dir, const RunRecord& record,
                                          std::string& why) {
-    if (!record.contains("outputs") || !record["outputs"].is_object()) {
+    if (!record.outputs.is_object()) {
         why = "the record keeps no outputs (run with --keep-outputs to keep them)";
         return std::nullopt;
     }
-    const ojson& o = record["outputs"];
+    const ojson& o = record.outputs;
     try {
         ChainOutputs out;
         auto sha = [&](const char* key) { return o.at(key).get<std::string>(); };

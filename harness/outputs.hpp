@@ -31,7 +31,7 @@ ojson store_outputs(const std::string& out_dir, const ChainOutputs& out);
 
 /// The outputs a record's "outputs" object names, read back bit for bit; nullopt (with the
 /// reason in `why`) when the record has none or a file is missing or damaged.
-std::optional<ChainOutputs> load_outputs(const std::string& out_dir, const ojson& record,
+std::optional<ChainOutputs> load_outputs(const std::string& out_dir, const RunRecord& record,
                                          std::string& why);
 
 /// Serialisation of one cloud / keypoint set (the file's bytes), for tests.

@@ -66,7 +66,8 @@ void drop_undefined(Keypoints& kp, Features& f) {
 
 class Chain {
 public:
-    Chain(const Run& run, const DatasetItem& item, int threads, ojson& record, StageCache* cache)
+    Chain(const Run& run, const DatasetItem& item, int threads, RunRecord& record,
+          StageCache* cache)
         : run_(run), item_(item), threads_(threads), record_(record), cache_(cache) {
         a_.cloud = item.input;
         if (item.is_pair()) b_.cloud = *item.input_b;
@@ -102,7 +103,7 @@ public:
         // A cloud stage or detector reports its own calls' time (also when the output came from
         // the stage cache); the others the whole stage.
         stage_time_s[s.stage] = cached_s_ >= 0.0 ? cached_s_ : seconds_since(t0);
-        record_["timings_s"][s.stage] = stage_time_s[s.stage];
+        record_.timings_s.set(s.stage, stage_time_s[s.stage]);
     }
 
     bool pair() const { return item_.is_pair(); }
@@ -136,7 +137,7 @@ private:
     template <class Counts>
     void copy_counts(const Counts& counts, const StageConfig& s, bool view_b) {
         for (const auto& [name, value] : counts)
-            record_["counts"][name + suffix(view_b) + "." + s.stage] = value;
+            record_.counts.set(name + suffix(view_b) + "." + s.stage, value);
     }
     void copy_counts(const Context& ctx, const StageConfig& s, bool view_b) {
         copy_counts(ctx.counts, s, view_b);
@@ -173,7 +174,8 @@ private:
                 return o;
             });
             v->cloud = out->cloud;
-            record_["counts"][(vb ? "points_b." : "points.") + s.stage] = v->cloud.size();
+            record_.counts.set((vb ? "points_b." : "points.") + s.stage,
+                               static_cast<double>(v->cloud.size()));
         }
     }
 
@@ -193,7 +195,8 @@ private:
                 return o;
             });
             v->keypoints = *out->keypoints;
-            record_["counts"]["keypoints" + suffix(vb) + "." + s.stage] = v->keypoints->size();
+            record_.counts.set("keypoints" + suffix(vb) + "." + s.stage,
+                               static_cast<double>(v->keypoints->size()));
         }
     }
 
@@ -211,8 +214,8 @@ private:
                             std::to_string(v->keypoints->size()) + " keypoints");
             const size_t before = v->keypoints->size();
             drop_undefined(*v->keypoints, f);
-            record_["counts"]["keypoints_dropped" + suffix(vb) + "." + s.stage] =
-                before - v->keypoints->size();
+            record_.counts.set("keypoints_dropped" + suffix(vb) + "." + s.stage,
+                               static_cast<double>(before - v->keypoints->size()));
             v->features = std::move(f);
         }
     }
@@ -227,18 +230,20 @@ private:
         Context ctx{aligner_seed(run_.data_seed, seed_b_, chain_key_), threads_};
         const Pose initial = alignment_ ? alignment_->T_target_source : Pose::Identity();
         alignment_ = aligner->align(b_.view(), a_.view(), initial, ctx);
-        auto& counts = record_["counts"];
-        counts["ransac_iterations." + s.stage] = alignment_->ransac_iterations;
-        counts["inliers." + s.stage] = alignment_->inliers;
-        counts["correspondences." + s.stage] = alignment_->correspondences;
-        counts["converged." + s.stage] = alignment_->converged ? 1 : 0;
-        copy_counts(ctx, s, false);
+        // The aligner's statistics go through the counts channel of every stage, first.
+        std::vector<std::pair<std::string, double>> counts = {
+            {"ransac_iterations", static_cast<double>(alignment_->ransac_iterations)},
+            {"inliers", static_cast<double>(alignment_->inliers)},
+            {"correspondences", static_cast<double>(alignment_->correspondences)},
+            {"converged", alignment_->converged ? 1.0 : 0.0}};
+        counts.insert(counts.end(), ctx.counts.begin(), ctx.counts.end());
+        copy_counts(counts, s, false);
     }
 
     const Run& run_;
     const DatasetItem& item_;
     int threads_;
-    ojson& record_;
+    RunRecord& record_;
     StageCache* cache_;
     double cached_s_ = -1.0;  // this stage's time from its per-view calls (cloud stages, detectors)
     ViewState a_, b_;
@@ -255,33 +260,30 @@ std::vector<const MetricSpec*> all_metrics(const Plan& plan) {
     return out;
 }
 
-std::vector<const MetricSpec*> missing_metrics(const Plan& plan, const ojson& record) {
-    std::set<std::string> have;
-    if (record.contains("metric_entries") && record["metric_entries"].is_array())
-        for (const auto& e : record["metric_entries"])
-            if (e.is_string()) have.insert(e.get<std::string>());
+std::vector<const MetricSpec*> missing_metrics(const Plan& plan, const RunRecord& record) {
+    const std::set<std::string> have(record.metric_entries.begin(), record.metric_entries.end());
     std::vector<const MetricSpec*> out;
     for (const auto& m : plan.metrics)
         if (!have.count(metric_entry(m))) out.push_back(&m);
     return out;
 }
 
-ChainOutputs run_chain(const Run& run, const DatasetItem& item, int threads, ojson& record,
+ChainOutputs run_chain(const Run& run, const DatasetItem& item, int threads, RunRecord& record,
                        StageCache* cache) {
     if (item.is_pair() && !item.T_ab)
         throw Error("dataset item '" + item.id + "' is a pair without its pose T_ab");
-    record["counts"]["points_in"] = item.input.size();
-    if (item.is_pair()) record["counts"]["points_in_b"] = item.input_b->size();
+    record.counts.set("points_in", static_cast<double>(item.input.size()));
+    if (item.is_pair()) record.counts.set("points_in_b", static_cast<double>(item.input_b->size()));
     Chain chain(run, item, threads, record, cache);
     for (const auto& s : run.stages) chain.stage(s);
     ChainOutputs out = chain.take();
-    record["counts"]["points_out"] = out.pred.size();
-    if (out.cloud_b) record["counts"]["points_out_b"] = out.cloud_b->size();
+    record.counts.set("points_out", static_cast<double>(out.pred.size()));
+    if (out.cloud_b) record.counts.set("points_out_b", static_cast<double>(out.cloud_b->size()));
     return out;
 }
 
 void score(const Run& run, const DatasetItem& item, const ChainOutputs& out, int threads,
-           const std::vector<const MetricSpec*>& metrics, ojson& record) {
+           const std::vector<const MetricSpec*>& metrics, RunRecord& record) {
     MetricInput in;
     in.input = &item.input;
     in.gt = &item.gt;
@@ -309,24 +311,22 @@ void score(const Run& run, const DatasetItem& item, const ChainOutputs& out, int
     std::map<std::string, std::map<std::string, double>> pool_stats;
     in.pool_stats = &pool_stats;
     const auto t0 = Clock::now();
-    if (!record.contains("metric_entries")) record["metric_entries"] = ojson::array();
     for (const MetricSpec* m : metrics) {
         try {
             for (const auto& [name, value] : m->info->compute(in, m->params))
-                record["metrics"][name] = value;
+                record.metrics.set(name, value);
         } catch (const std::exception& e) {
             throw Error("metric '" + m->name + "': " + e.what());
         }
-        record["metric_entries"].push_back(metric_entry(*m));
+        record.metric_entries.push_back(metric_entry(*m));
     }
-    record["timings_s"]["metrics"] = record["timings_s"].value("metrics", 0.0) + seconds_since(t0);
-    if (!record.contains("pool_stats")) record["pool_stats"] = ojson::object();
+    record.timings_s.add("metrics", seconds_since(t0));
     for (const auto& [value, stats] : pool_stats)
-        for (const auto& [k, v] : stats) record["pool_stats"][value][k] = v;
+        for (const auto& [k, v] : stats) record.pool_stats[value][k] = v;
 }
 
 void run_pipeline(const Plan& plan, const Run& run, const DatasetItem& item, int threads,
-                  ojson& record, StageCache* cache) {
+                  RunRecord& record, StageCache* cache) {
     const ChainOutputs out = run_chain(run, item, threads, record, cache);
     score(run, item, out, threads, all_metrics(plan), record);
 }

@@ -9,6 +9,7 @@
 #include "core/registry.hpp"
 #include "core/stage.hpp"
 #include "harness/manifest.hpp"
+#include "harness/record.hpp"
 
 namespace pcb {
 
@@ -29,23 +30,23 @@ struct ChainOutputs {
 /// Runs `run`'s stages on `item`, filling record's timings_s and counts. Throws pcb::Error
 /// naming the stage that failed. With `cache`, cloud stage and detector outputs come from (and
 /// go to) that plan-wide cache (harness/stage_cache.hpp); the outputs are the same either way.
-ChainOutputs run_chain(const Run& run, const DatasetItem& item, int threads, ojson& record,
+ChainOutputs run_chain(const Run& run, const DatasetItem& item, int threads, RunRecord& record,
                        StageCache* cache = nullptr);
 
 /// Computes `metrics` on the chain's outputs into record's metrics and pool_stats (merged with
 /// what the record holds) and lists each in record's metric_entries (identity.hpp
 /// metric_entry). Throws pcb::Error naming the metric that failed.
 void score(const Run& run, const DatasetItem& item, const ChainOutputs& out, int threads,
-           const std::vector<const MetricSpec*>& metrics, ojson& record);
+           const std::vector<const MetricSpec*>& metrics, RunRecord& record);
 
 /// Every metric of the plan.
 std::vector<const MetricSpec*> all_metrics(const Plan& plan);
 /// The plan's metrics that `record` does not list in its metric_entries (all of them for a
 /// record without the list).
-std::vector<const MetricSpec*> missing_metrics(const Plan& plan, const ojson& record);
+std::vector<const MetricSpec*> missing_metrics(const Plan& plan, const RunRecord& record);
 
 /// run_chain, then score with every metric of the plan.
 void run_pipeline(const Plan& plan, const Run& run, const DatasetItem& item, int threads,
-                  ojson& record, StageCache* cache = nullptr);
+                  RunRecord& record, StageCache* cache = nullptr);
 
 }  // namespace pcb

@@ -34,7 +34,7 @@ namespace {
 
 struct Job {
     const Run* run;
-    const ojson* stored;  // rescore: the stored ok record that lacks metrics
+    const RunRecord* stored;  // rescore: the stored ok record that lacks metrics
 };
 
 // What both ways of running share: the claim before a job, the store and the counts after it.
@@ -71,10 +71,10 @@ public:
     }
 
     // Stores the record of a begun job and releases its claim.
-    void end(const Job& job, const ojson& record, double seconds) {
+    void end(const Job& job, const RunRecord& record, double seconds) {
         const Run& run = *job.run;
-        bool ok = record["status"] == "ok";
-        std::string error = ok ? "" : record["error"].get<std::string>();
+        bool ok = record.ok();
+        std::string error = ok ? "" : record.error.value_or("");
         try {
             write_record(opt_.out_dir, record);
         } catch (const std::exception& e) {  // e.g. disk full: this run is lost, not the sweep
@@ -87,12 +87,12 @@ public:
         {
             std::lock_guard<std::mutex> lock(mutex_);
             ok ? (job.stored ? ++summary_.rescored : ++summary_.ok) : ++summary_.failed;
-            const std::string status = record["status"].get<std::string>();
+            const std::string& status = record.status;
             if (!ok) {
                 ++summary_.by_status[status];
                 if (summary_.problems.size() < 20)
                     summary_.problems.push_back(
-                        {run.run_id, run_label(record["axes"]), status, error});
+                        {run.run_id, run_label(record.axes), status, error});
             }
         }
         progress_.report(run, ok, seconds, error);
@@ -140,9 +140,9 @@ void run_in_process(const Plan& plan, const RunOptions& opt, const std::vector<J
                 continue;
             }
             const auto t0 = Clock::now();
-            ojson record = job.stored
-                               ? rescore_run(plan, *job.run, *job.stored, exec, cache, &stages)
-                               : execute_run(plan, *job.run, exec, cache, &stages);
+            RunRecord record = job.stored
+                                   ? rescore_run(plan, *job.run, *job.stored, exec, cache, &stages)
+                                   : execute_run(plan, *job.run, exec, cache, &stages);
             release(*job.run);
             sweep.end(job, record, seconds_since(t0));
         }
@@ -269,7 +269,7 @@ private:
                                                      opt_.keep_outputs ? "1" : "0", disk_});
                     } catch (const std::exception& e) {
                         sweep_.end(job,
-                                   failure_record(plan_, *job.run, "crashed", e.what(),
+                                   failure_record(plan_, *job.run, status::crashed, e.what(),
                                                   opt_.threads, utc_now_iso()),
                                    0.0);
                         return;
@@ -295,7 +295,7 @@ private:
             }
             if (!slot.job) {
                 sweep_.end(job,
-                           failure_record(plan_, *job.run, "crashed",
+                           failure_record(plan_, *job.run, status::crashed,
                                           "two fresh worker processes ended before taking the run",
                                           opt_.threads, utc_now_iso()),
                            0.0);
@@ -315,16 +315,21 @@ private:
         for (const auto& line : slot.worker->read_lines(eof)) {
             if (!slot.job) continue;
             const Job& job = jobs_[*slot.job];
-            ojson record;
+            RunRecord record;
             try {
-                record = ojson::parse(line);
+                const ojson answer = ojson::parse(line);
+                if (answer.contains("run_id"))
+                    record = record_from_json(answer, "the worker's answer");
+                else
+                    record = failure_record(plan_, *job.run, status::failed,
+                                            answer.value("error", std::string("no record")),
+                                            opt_.threads, slot.start_iso);
             } catch (const std::exception& e) {
-                record = {{"error", std::string("unreadable answer from the worker: ") + e.what()}};
+                record =
+                    failure_record(plan_, *job.run, status::failed,
+                                   std::string("unreadable answer from the worker: ") + e.what(),
+                                   opt_.threads, slot.start_iso);
             }
-            if (!record.contains("run_id"))
-                record = failure_record(plan_, *job.run, "failed",
-                                        record.value("error", std::string("no record")),
-                                        opt_.threads, slot.start_iso);
             finish_job(s, record);
         }
         if (!eof) return;
@@ -332,7 +337,7 @@ private:
         if (slot.job) {
             const Job& job = jobs_[*slot.job];
             finish_job(s,
-                       failure_record(plan_, *job.run, "crashed",
+                       failure_record(plan_, *job.run, status::crashed,
                                       "the run's worker process died from " +
                                           describe_wait_status(status) +
                                           " (core dumps are off in workers; rerun it with "
@@ -353,12 +358,12 @@ private:
         slot.peak_bytes = std::max(slot.peak_bytes, bytes);
         std::string status, error;
         if (run.limits.wall_s > 0 && elapsed > run.limits.wall_s) {
-            status = "timeout";
+            status = status::timeout;
             error = "the run passed its wall-time limit of " +
                     format_value(ojson(run.limits.wall_s)) +
                     " s (limits.wall_s) and its worker process was killed";
         } else if (run.limits.memory_mb > 0 && bytes > run.limits.memory_mb * 1048576.0) {
-            status = "out_of_memory";
+            status = status::out_of_memory;
             error = "the run's resident memory reached " + std::to_string(bytes >> 20) +
                     " MiB, past its limit of " + format_value(ojson(run.limits.memory_mb)) +
                     " MiB (limits.memory_mb), and its worker process was killed";
@@ -370,17 +375,17 @@ private:
         finish_job(s, failure_record(plan_, run, status, error, opt_.threads, slot.start_iso));
     }
 
-    void finish_job(size_t s, ojson record, std::optional<int> wait_status = std::nullopt) {
+    void finish_job(size_t s, RunRecord record, std::optional<int> wait_status = std::nullopt) {
         Slot& slot = slots_[s];
         const Job& job = jobs_[*slot.job];
         if (wait_status) {
             ojson w = {{"description", describe_wait_status(*wait_status)}};
             if (WIFSIGNALED(*wait_status)) w["signal"] = WTERMSIG(*wait_status);
             if (WIFEXITED(*wait_status)) w["exit_status"] = WEXITSTATUS(*wait_status);
-            record["worker"] = w;
+            record.worker = w;
         }
-        if (record["status"] != "ok" && slot.peak_bytes > 0)
-            record["worker"]["peak_resident_mb"] = static_cast<double>(slot.peak_bytes) / 1048576.0;
+        if (!record.ok() && slot.peak_bytes > 0)
+            record.worker["peak_resident_mb"] = static_cast<double>(slot.peak_bytes) / 1048576.0;
         const double seconds = seconds_since(slot.start);
         slot.job.reset();
         sweep_.end(job, record, seconds);
@@ -412,7 +417,7 @@ RunSummary run_plan(const Plan& plan, const RunOptions& opt) {
         if (shard_of(r.run_id, opt.shard_count) != opt.shard_index) continue;
         ++summary.in_shard;
         auto it = stored.find(r.run_id);
-        const bool ok = it != stored.end() && it->second.value("status", "") == "ok";
+        const bool ok = it != stored.end() && it->second.ok();
         if ((opt.resume || opt.rescore_only) && ok) {
             if (missing_metrics(plan, it->second).empty()) {
                 ++summary.skipped;

@@ -11,34 +11,28 @@ namespace pcb {
 
 namespace fs = std::filesystem;
 
-namespace {
-// What collect, tables and compare read of a record; anything else is not ours to trust.
-void check_record(const ojson& r) {
-    if (!r.is_object() || r.value("schema", ojson()) != kRecordSchema)
-        throw Error(std::string("not a record of schema ") + kRecordSchema);
-    for (const char* key : {"run_id", "status"})
-        if (!r.contains(key) || !r[key].is_string()) throw Error(std::string("no string ") + key);
-    for (const char* key : {"axes", "metrics", "timings_s", "counts"})
-        if (!r.contains(key) || !r[key].is_object()) throw Error(std::string("no object ") + key);
-    if (!r.contains("index") || !r["index"].is_number_unsigned()) throw Error("no index");
-    if (!r.contains("error") || !(r["error"].is_null() || r["error"].is_string()))
-        throw Error("no error field");
-}
-}  // namespace
-
 std::string runs_dir(const std::string& out_dir) { return (fs::path(out_dir) / "runs").string(); }
 
 std::string record_path(const std::string& out_dir, const std::string& run_id) {
     return (fs::path(runs_dir(out_dir)) / (run_id + ".json")).string();
 }
 
-void write_record(const std::string& out_dir, const ojson& record) {
-    atomic_write_string(record_path(out_dir, record.at("run_id").get<std::string>()),
-                        record.dump(2) + "\n");
+void write_record(const std::string& out_dir, const RunRecord& record) {
+    atomic_write_string(record_path(out_dir, record.run_id), to_json(record).dump(2) + "\n");
 }
 
-std::map<std::string, ojson> load_records(const std::string& out_dir, bool clean_temp) {
-    std::map<std::string, ojson> out;
+RunRecord read_record(const std::string& path) {
+    ojson j;
+    try {
+        j = ojson::parse(read_file(path));
+    } catch (const ojson::exception& e) {
+        throw Error(path + ": invalid JSON (" + e.what() + ")");
+    }
+    return record_from_json(j, path);
+}
+
+std::map<std::string, RunRecord> load_records(const std::string& out_dir, bool clean_temp) {
+    std::map<std::string, RunRecord> out;
     const fs::path dir = runs_dir(out_dir);
     std::error_code ec;
     if (!fs::is_directory(dir, ec)) return out;
@@ -58,14 +52,13 @@ std::map<std::string, ojson> load_records(const std::string& out_dir, bool clean
         }
         if (entry.path().extension() != ".json") continue;
         try {
-            ojson r = ojson::parse(read_file(entry.path().string()));
-            check_record(r);
-            const std::string id = r["run_id"].get<std::string>();
-            if (id + ".json" != name) throw Error("run_id does not match the file name");
-            out.emplace(id, std::move(r));
+            RunRecord r = read_record(entry.path().string());
+            if (r.run_id + ".json" != name)
+                throw Error(entry.path().string() + ": run_id does not match the file name");
+            std::string id = r.run_id;
+            out.emplace(std::move(id), std::move(r));
         } catch (const std::exception& e) {
-            std::cerr << "pcbench: ignoring unreadable record " << entry.path().string() << ": "
-                      << e.what() << "\n";
+            std::cerr << "pcbench: ignoring unreadable record: " << e.what() << "\n";
         }
     }
     return out;
@@ -76,9 +69,7 @@ bool stored_ok(const std::string& out_dir, const std::string& run_id) {
     std::error_code ec;
     if (!fs::exists(path, ec)) return false;
     try {
-        const ojson r = ojson::parse(read_file(path));
-        check_record(r);
-        return r["status"] == "ok";
+        return read_record(path).ok();
     } catch (const std::exception&) {
         return false;
     }

@@ -8,22 +8,23 @@
 #include <string>
 
 #include "harness/manifest.hpp"
+#include "harness/record.hpp"
 
 namespace pcb {
-
-inline constexpr const char* kRecordSchema = "pcbench-run/1";
 
 std::string runs_dir(const std::string& out_dir);
 std::string record_path(const std::string& out_dir, const std::string& run_id);
 
 /// Writes the record atomically under runs/<run_id>.json.
-void write_record(const std::string& out_dir, const ojson& record);
+void write_record(const std::string& out_dir, const RunRecord& record);
+/// Reads one record file; throws pcb::Error naming the file when it is not a record.
+RunRecord read_record(const std::string& path);
 
 /// Every readable record under DIR/runs, by run id. Temporary files of writers are ignored (and,
 /// with `clean_temp`, removed once older than 10 minutes: left by a killed writer, not another
 /// process's write in flight); an unreadable record is reported on stderr and left out, so the
 /// run counts as missing and is run again.
-std::map<std::string, ojson> load_records(const std::string& out_dir, bool clean_temp = false);
+std::map<std::string, RunRecord> load_records(const std::string& out_dir, bool clean_temp = false);
 
 /// Whether DIR/runs/<run_id>.json is a readable record with status ok.
 bool stored_ok(const std::string& out_dir, const std::string& run_id);

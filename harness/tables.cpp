@@ -109,39 +109,37 @@ std::string latex_escape(const std::string& s) {
 
 }  // namespace
 
-std::vector<Table> build_tables(const Plan& plan, const std::vector<ojson>& records) {
+std::vector<Table> build_tables(const Plan& plan, const std::vector<RunRecord>& records) {
     std::vector<Table> out;
     for (const auto& spec : plan.tables) {
         std::vector<std::string> splits;
         for (const auto& r : records)
-            index_of(splits, spec.split ? axis_text(r["axes"], *spec.split) : "");
+            index_of(splits, spec.split ? axis_text(r.axes, *spec.split) : "");
         for (const auto& split : splits) {
             Table t;
             t.spec = &spec;
             t.split_value = split;
             ojson title_values = ojson::object();
             for (const auto& r : records) {
-                if (spec.split && axis_text(r["axes"], *spec.split) != split) continue;
+                if (spec.split && axis_text(r.axes, *spec.split) != split) continue;
                 if (title_values.empty()) {
                     for (const auto& a : plan.axis_names) title_values[a] = "";
-                    for (const auto& [k, v] : r["axes"].items()) title_values[k] = v;
+                    for (const auto& [k, v] : r.axes.items()) title_values[k] = v;
                 }
-                const size_t row = index_of(t.row_names, key_of(r["axes"], spec.rows));
+                const size_t row = index_of(t.row_names, key_of(r.axes, spec.rows));
                 const size_t col = index_of(
-                    t.col_names, spec.cols.empty() ? spec.value : key_of(r["axes"], spec.cols));
+                    t.col_names, spec.cols.empty() ? spec.value : key_of(r.axes, spec.cols));
                 t.cells.resize(t.row_names.size());
                 for (auto& line : t.cells) line.resize(std::max(line.size(), t.col_names.size()));
-                const ojson& m = r["metrics"];
-                if (r["status"] == "ok" && m.contains(spec.value) && m[spec.value].is_number()) {
-                    t.cells[row][col].values.push_back(m[spec.value].get<double>());
-                    t.cells[row][col].run_ids.push_back(r["run_id"].get<std::string>());
+                const std::optional<double> v = r.metrics.get(spec.value);
+                if (r.ok() && v && !std::isnan(*v)) {  // NaN: null in the record, no value
+                    t.cells[row][col].values.push_back(*v);
+                    t.cells[row][col].run_ids.push_back(r.run_id);
                     if (spec.aggregate == "pooled") {
-                        std::map<std::string, double> stats;
-                        const auto ps = r.value("pool_stats", ojson::object());
-                        if (ps.contains(spec.value))
-                            for (const auto& [k, v] : ps[spec.value].items())
-                                stats[k] = v.get<double>();
-                        t.cells[row][col].pool_stats.push_back(stats);
+                        auto ps = r.pool_stats.find(spec.value);
+                        t.cells[row][col].pool_stats.push_back(ps == r.pool_stats.end()
+                                                                   ? std::map<std::string, double>{}
+                                                                   : ps->second);
                     }
                 }
             }

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "harness/manifest.hpp"
+#include "harness/record.hpp"
 
 namespace pcb {
 
@@ -35,7 +36,7 @@ struct Table {
 };
 
 /// Builds every table of the plan (one per split value) from records in plan order.
-std::vector<Table> build_tables(const Plan& plan, const std::vector<ojson>& records);
+std::vector<Table> build_tables(const Plan& plan, const std::vector<RunRecord>& records);
 
 std::string render_markdown(const Table& t);
 std::string render_csv(const Table& t);

@@ -154,10 +154,10 @@ int worker_main(int argc, char** argv) {
         ojson record;
         try {
             if (msg.value("rescore", false)) {
-                const ojson stored = ojson::parse(read_file(record_path(opt.out_dir, id)));
-                record = rescore_run(plan, run, stored, opt, items, &stages);
+                const RunRecord stored = read_record(record_path(opt.out_dir, id));
+                record = to_json(rescore_run(plan, run, stored, opt, items, &stages));
             } else {
-                record = execute_run(plan, run, opt, items, &stages);
+                record = to_json(execute_run(plan, run, opt, items, &stages));
             }
         } catch (const std::exception& e) {
             record = ojson{{"error", e.what()}};

@@ -41,39 +41,36 @@ pcb::Plan compare_plan() {
                           "m.json");
 }
 
-ojson make_record(const pcb::Plan& plan, const pcb::Run& run) {
+pcb::RunRecord make_record(const pcb::Plan& plan, const pcb::Run& run) {
     const double i = static_cast<double>(run.index);
-    ojson r;
-    r["schema"] = pcb::kRecordSchema;
-    r["run_id"] = run.run_id;
-    r["experiment"] = plan.name;
-    r["index"] = run.index;
-    r["status"] = "ok";
-    r["error"] = nullptr;
-    r["axes"] = run.axes;
-    r["metrics"]["chamfer_l1_avg"] = 1.0 + i;  // 1, 2, 3, 4
-    r["metrics"]["hausdorff"] = 2.0 + i;
-    r["metrics"]["points_out"] = run.index % 2 ? 20.0 : 40.0;
-    r["metrics"]["time_s"] = 0.01 * (i + 1);
-    r["metrics"]["time_s.filter"] = 0.01 * (i + 1);
-    r["metrics"]["test_higher_metric"] = 0.8;
-    r["timings_s"]["filter"] = 0.01 * (i + 1);
-    r["counts"]["points_in"] = 40;
-    r["counts"]["points_out"] = run.index % 2 ? 20 : 40;
-    r["seed"] = run.seed;
-    r["data_seed"] = run.data_seed;
+    pcb::RunRecord r;
+    r.run_id = run.run_id;
+    r.experiment = plan.name;
+    r.index = run.index;
+    r.axes = run.axes;
+    r.metrics.set("chamfer_l1_avg", 1.0 + i);  // 1, 2, 3, 4
+    r.metrics.set("hausdorff", 2.0 + i);
+    r.metrics.set("points_out", run.index % 2 ? 20.0 : 40.0);
+    r.metrics.set("time_s", 0.01 * (i + 1));
+    r.metrics.set("time_s.filter", 0.01 * (i + 1));
+    r.metrics.set("test_higher_metric", 0.8);
+    r.timings_s.set("filter", 0.01 * (i + 1));
+    r.counts.set("points_in", 40);
+    r.counts.set("points_out", run.index % 2 ? 20 : 40);
+    r.seed = run.seed;
+    r.data_seed = run.data_seed;
     return r;
 }
 
 class CompareTest : public ::testing::Test {
 protected:
     pcb::Plan plan = compare_plan();
-    std::vector<ojson> base_records = records();
+    std::vector<pcb::RunRecord> base_records = records();
     ojson baseline = pcb::make_baseline(plan, base_records);
-    std::vector<ojson> cur = records();
+    std::vector<pcb::RunRecord> cur = records();
 
-    std::vector<ojson> records() const {
-        std::vector<ojson> out;
+    std::vector<pcb::RunRecord> records() const {
+        std::vector<pcb::RunRecord> out;
         for (const auto& run : plan.runs) out.push_back(make_record(plan, run));
         return out;
     }
@@ -87,7 +84,7 @@ protected:
 TEST_F(CompareTest, BaselineIgnoresTimingAndSkipsFailedRuns) {
     ASSERT_NE(pcb::Registry::get().metric("test_higher_metric"), nullptr);
     ASSERT_EQ(plan.runs.size(), 4u);
-    base_records[1]["status"] = "failed";
+    base_records[1].status = "failed";
     const ojson b = pcb::make_baseline(plan, base_records);
     EXPECT_EQ(b["schema"], pcb::kBaselineSchema);
     EXPECT_EQ(b["experiment"], "compare_test");
@@ -121,7 +118,7 @@ TEST_F(CompareTest, WiringIdenticalRecordsPass) {
 }
 
 TEST_F(CompareTest, LowerIsBetterWorsenedPastTolerance) {
-    cur[2]["metrics"]["chamfer_l1_avg"] = 3.001;  // tolerance 3e-6
+    cur[2].metrics.set("chamfer_l1_avg", 3.001);  // tolerance 3e-6
     const auto r = compare();
     EXPECT_EQ(r.regressions, 1u);
     EXPECT_EQ(r.improvements, 0u);
@@ -132,43 +129,43 @@ TEST_F(CompareTest, LowerIsBetterWorsenedPastTolerance) {
 }
 
 TEST_F(CompareTest, WorsenedWithinTolerance) {
-    cur[2]["metrics"]["chamfer_l1_avg"] = 3.0 + 2e-6;  // default rel_tol: 3e-6
+    cur[2].metrics.set("chamfer_l1_avg", 3.0 + 2e-6);  // default rel_tol: 3e-6
     EXPECT_EQ(compare().regressions, 0u);
 
     baseline["policy"]["abs_tol"] = 0.01;
     baseline["policy"]["rel_tol"] = 0.0;
-    cur[2]["metrics"]["chamfer_l1_avg"] = 3.005;
+    cur[2].metrics.set("chamfer_l1_avg", 3.005);
     EXPECT_EQ(compare().regressions, 0u);
-    cur[2]["metrics"]["chamfer_l1_avg"] = 3.02;
+    cur[2].metrics.set("chamfer_l1_avg", 3.02);
     EXPECT_EQ(compare().regressions, 1u);
 
     baseline["policy"]["abs_tol"] = 0.0;
     baseline["policy"]["rel_tol"] = 0.1;  // 0.3 at 3.0
-    cur[2]["metrics"]["chamfer_l1_avg"] = 3.25;
+    cur[2].metrics.set("chamfer_l1_avg", 3.25);
     EXPECT_EQ(compare().regressions, 0u);
-    cur[2]["metrics"]["chamfer_l1_avg"] = 3.35;
+    cur[2].metrics.set("chamfer_l1_avg", 3.35);
     EXPECT_EQ(compare().regressions, 1u);
 }
 
 TEST_F(CompareTest, PerMetricToleranceOverride) {
     baseline["policy"]["metrics"]["hausdorff"] = {{"abs_tol", 0.5}};
-    cur[0]["metrics"]["hausdorff"] = 2.4;  // within the override
+    cur[0].metrics.set("hausdorff", 2.4);  // within the override
     EXPECT_EQ(compare().regressions, 0u);
-    cur[0]["metrics"]["chamfer_l1_avg"] = 1.4;  // the default tolerance still applies here
+    cur[0].metrics.set("chamfer_l1_avg", 1.4);  // the default tolerance still applies here
     auto r = compare();
     EXPECT_EQ(r.regressions, 1u);
     EXPECT_TRUE(md_has(r, "chamfer_l1_avg")) << r.markdown;
     EXPECT_FALSE(md_has(r, "| hausdorff |")) << r.markdown;
-    cur[0]["metrics"]["chamfer_l1_avg"] = 1.0;
+    cur[0].metrics.set("chamfer_l1_avg", 1.0);
     baseline["policy"]["metrics"]["hausdorff"] = {{"rel_tol", 0.1}};  // 0.2 at 2.0
-    cur[0]["metrics"]["hausdorff"] = 2.15;
+    cur[0].metrics.set("hausdorff", 2.15);
     EXPECT_EQ(compare().regressions, 0u);
-    cur[0]["metrics"]["hausdorff"] = 2.25;
+    cur[0].metrics.set("hausdorff", 2.25);
     EXPECT_EQ(compare().regressions, 1u);
 }
 
 TEST_F(CompareTest, ImprovedIsNotARegression) {
-    cur[3]["metrics"]["chamfer_l1_avg"] = 3.5;
+    cur[3].metrics.set("chamfer_l1_avg", 3.5);
     const auto r = compare();
     EXPECT_EQ(r.regressions, 0u);
     EXPECT_EQ(r.improvements, 1u);
@@ -180,23 +177,23 @@ TEST_F(CompareTest, HigherIsBetterDirection) {
     const pcb::MetricOutput* out = pcb::Registry::get().output_for("test_higher_metric");
     ASSERT_NE(out, nullptr);
     EXPECT_EQ(out->direction, pcb::Direction::higher);
-    cur[1]["metrics"]["test_higher_metric"] = 0.7;
+    cur[1].metrics.set("test_higher_metric", 0.7);
     auto r = compare();
     EXPECT_EQ(r.regressions, 1u);
     EXPECT_TRUE(md_has(r, "test_higher_metric")) << r.markdown;
     EXPECT_TRUE(md_has(r, "higher is better")) << r.markdown;
-    cur[1]["metrics"]["test_higher_metric"] = 0.9;
+    cur[1].metrics.set("test_higher_metric", 0.9);
     r = compare();
     EXPECT_EQ(r.regressions, 0u);
     EXPECT_EQ(r.improvements, 1u);
 }
 
 TEST_F(CompareTest, DirectionNoneRegressesOnAnyChange) {
-    cur[0]["metrics"]["points_out"] = 41.0;
+    cur[0].metrics.set("points_out", 41.0);
     auto r = compare();
     EXPECT_EQ(r.regressions, 1u);
     EXPECT_TRUE(md_has(r, "points_out")) << r.markdown;
-    cur[0]["metrics"]["points_out"] = 39.0;
+    cur[0].metrics.set("points_out", 39.0);
     r = compare();
     EXPECT_EQ(r.regressions, 1u);
     EXPECT_EQ(r.improvements, 0u);
@@ -211,7 +208,7 @@ TEST_F(CompareTest, MissingOrFailedRunRegresses) {
     EXPECT_TRUE(md_has(r, "run missing")) << r.markdown;
 
     cur = records();
-    cur[3]["status"] = "failed";
+    cur[3].status = "failed";
     r = compare();
     EXPECT_EQ(r.regressions, 1u);
     EXPECT_TRUE(md_has(r, "| " + id(3) + " |")) << r.markdown;
@@ -219,7 +216,7 @@ TEST_F(CompareTest, MissingOrFailedRunRegresses) {
 }
 
 TEST_F(CompareTest, MissingValueRegresses) {
-    cur[2]["metrics"].erase("hausdorff");
+    cur[2].metrics.erase_if_name([](const std::string& n) { return n == "hausdorff"; });
     const auto r = compare();
     EXPECT_EQ(r.regressions, 1u);
     EXPECT_EQ(r.missing, 1u);
@@ -236,8 +233,8 @@ TEST_F(CompareTest, RunNotInBaselineIsCountedNotFailed) {
 
 TEST_F(CompareTest, TimingChangesAreIgnored) {
     for (auto& rec : cur) {
-        rec["metrics"]["time_s"] = 1000.0;
-        rec["metrics"]["time_s.filter"] = 1000.0;
+        rec.metrics.set("time_s", 1000.0);
+        rec.metrics.set("time_s.filter", 1000.0);
     }
     EXPECT_EQ(compare().regressions, 0u);
     // Even when a hand-edited baseline holds them, the ignore list wins.
@@ -271,9 +268,9 @@ protected:
     TempDir dir;
     pcb::Plan plan = compare_plan();
     std::string out() const { return dir.path; }
-    ojson rec(size_t i) const {
-        ojson r = make_record(plan, plan.runs[i]);
-        r["metrics"]["chamfer_l1_avg"] = 0.1 + 0.2;  // needs all 17 digits to round-trip
+    pcb::RunRecord rec(size_t i) const {
+        pcb::RunRecord r = make_record(plan, plan.runs[i]);
+        r.metrics.set("chamfer_l1_avg", 0.1 + 0.2);  // needs all 17 digits to round-trip
         return r;
     }
 };
@@ -286,8 +283,8 @@ TEST_F(StoreTest, WriteLoadRoundTrip) {
     EXPECT_EQ(pcb::record_path(out(), "abc"), (fs::path(dir.path) / "runs" / "abc.json").string());
     const auto loaded = pcb::load_records(out());
     ASSERT_EQ(loaded.size(), 2u);
-    EXPECT_EQ(loaded.at(plan.runs[0].run_id), rec(0));
-    EXPECT_EQ(loaded.at(plan.runs[3].run_id), rec(3));
+    EXPECT_EQ(to_json(loaded.at(plan.runs[0].run_id)), to_json(rec(0)));
+    EXPECT_EQ(to_json(loaded.at(plan.runs[3].run_id)), to_json(rec(3)));
 }
 
 TEST_F(StoreTest, TempAndCorruptFilesIgnored) {
@@ -295,7 +292,7 @@ TEST_F(StoreTest, TempAndCorruptFilesIgnored) {
     const std::string id = plan.runs[1].run_id;
     const fs::path runs = pcb::runs_dir(out());
     const fs::path temp = runs / (plan.runs[2].run_id + ".json.tmp-123-0");
-    write_text(temp, rec(2).dump());
+    write_text(temp, to_json(rec(2)).dump());
     write_text(runs / (plan.runs[3].run_id + ".json"), "{\"run_id\": \"" + id + "\", trunc");
     write_text(runs / "notes.txt", "not a record");
     auto loaded = pcb::load_records(out());
@@ -314,7 +311,7 @@ TEST_F(StoreTest, TempAndCorruptFilesIgnored) {
 TEST_F(StoreTest, RunIdMustMatchFileName) {
     const fs::path runs = pcb::runs_dir(out());
     fs::create_directories(runs);
-    write_text(runs / (plan.runs[1].run_id + ".json"), rec(0).dump(2));
+    write_text(runs / (plan.runs[1].run_id + ".json"), to_json(rec(0)).dump(2));
     write_text(runs / "norunid.json", R"({"status": "ok"})");
     EXPECT_TRUE(pcb::load_records(out()).empty());
 }

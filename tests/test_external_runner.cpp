@@ -55,8 +55,8 @@ TEST(ExternalRunner, ScriptParametersAreAxesAndEnterTheRunId) {
     const RunSummary s = run_plan(plan, options(dir));
     EXPECT_EQ(s.ok, 2u);
     for (const auto& [id, r] : load_records(options(dir).out_dir)) {
-        ASSERT_EQ(r["status"], "ok") << r["error"];
-        EXPECT_EQ(r["counts"]["keypoints_detected.detector"], r["axes"]["detector.count"]);
+        ASSERT_EQ(r.status, "ok") << r.error.value_or("");
+        EXPECT_EQ(r.counts.at("keypoints_detected.detector"), r.axes["detector.count"]);
     }
     // A top-level sweep over the script's parameter works the same way.
     const Plan swept = plan_of(
@@ -84,35 +84,35 @@ TEST(ExternalRunner, FailedAndTimedOutRunsKeepTheProcessAndAreRerun) {
     EXPECT_EQ(s.failed, 2u);
     std::set<std::string> seen;
     for (const auto& [id, r] : load_records(options(dir).out_dir)) {
-        const std::string label = r["axes"]["filter"];
+        const std::string label = r.axes["filter"];
         seen.insert(label);
         if (label == "ok") {
-            EXPECT_EQ(r["status"], "ok") << r["error"];
-            EXPECT_EQ(r["counts"]["points_out"], 200);
-            EXPECT_FALSE(r.contains("process"));
+            EXPECT_EQ(r.status, "ok") << r.error.value_or("");
+            EXPECT_EQ(r.counts.at("points_out"), 200);
+            EXPECT_FALSE(!r.process.is_null());
             continue;
         }
-        ASSERT_TRUE(r.contains("process")) << r.dump(2);
-        const ojson& p = r["process"];
+        ASSERT_TRUE(!r.process.is_null()) << to_json(r).dump(2);
+        const ojson& p = r.process;
         EXPECT_NE(p["command"].get<std::string>().find("misbehave.py"), std::string::npos);
         if (label == "fails") {
-            EXPECT_EQ(r["status"], "failed");
-            EXPECT_EQ(r["error"].get<std::string>().rfind(
+            EXPECT_EQ(r.status, "failed");
+            EXPECT_EQ(r.error.value_or("").rfind(
                           "stage 'filter' (external_filter): external_filter: command exited "
                           "with status 3",
                           0),
                       0u)
-                << r["error"];
+                << r.error.value_or("");
             EXPECT_EQ(p["exit_status"], 3);
             EXPECT_EQ(p["timed_out"], false);
             EXPECT_EQ(p["stdout"], "starting the detector\n");
             EXPECT_NE(p["stderr"].get<std::string>().find("boom: cannot open weights.pth"),
                       std::string::npos);
         } else {
-            EXPECT_EQ(r["status"], "timeout");
+            EXPECT_EQ(r.status, "timeout");
             EXPECT_EQ(p["timed_out"], true);
             EXPECT_EQ(p["signal"], 9);
-            EXPECT_NE(r["error"].get<std::string>().find("timed out after 1 s (timeout_s)"),
+            EXPECT_NE(r.error.value_or("").find("timed out after 1 s (timeout_s)"),
                       std::string::npos);
         }
     }

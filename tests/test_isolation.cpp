@@ -88,9 +88,9 @@ Plan plan_in(const TempDir& dir, const std::string& text) {
     return load_plan(dir.file("m.json"));
 }
 
-std::map<std::string, ojson> by_label(const std::string& out, const Plan& plan) {
+std::map<std::string, RunRecord> by_label(const std::string& out, const Plan& plan) {
     const auto stored = load_records(out);
-    std::map<std::string, ojson> m;
+    std::map<std::string, RunRecord> m;
     for (const auto& r : plan.runs) m[r.stages[0].label] = stored.at(r.run_id);
     return m;
 }
@@ -127,23 +127,22 @@ TEST(Isolation, CrashesHangsAndBlowUpsCostOneRunEach) {
     EXPECT_LT(wall, 40.0);
 
     auto r = by_label(opt.out_dir, plan);
-    EXPECT_EQ(r["identity"]["status"], "ok");
-    EXPECT_EQ(r[plan.runs[6].stages[0].label]["status"], "ok");
-    EXPECT_EQ(r["segv"]["status"], "crashed");
-    EXPECT_EQ(r["segv"]["worker"]["signal"], SIGSEGV);
-    EXPECT_NE(r["segv"]["error"].get<std::string>().find("signal 11 (SIGSEGV"), std::string::npos)
-        << r["segv"]["error"];
-    EXPECT_EQ(r["abort"]["worker"]["signal"], SIGABRT);
-    EXPECT_EQ(r["exit"]["worker"]["exit_status"], 7);
-    EXPECT_EQ(r["hang"]["status"], "timeout");
-    EXPECT_NE(r["hang"]["error"].get<std::string>().find("wall-time limit of 1.5 s"),
-              std::string::npos);
-    EXPECT_EQ(r["alloc"]["status"], "out_of_memory");
-    EXPECT_GE(r["alloc"]["worker"]["peak_resident_mb"].get<double>(), 400.0);
-    EXPECT_LT(r["alloc"]["worker"]["peak_resident_mb"].get<double>(), 2000.0);
+    EXPECT_EQ(r["identity"].status, "ok");
+    EXPECT_EQ(r[plan.runs[6].stages[0].label].status, "ok");
+    EXPECT_EQ(r["segv"].status, "crashed");
+    EXPECT_EQ(r["segv"].worker["signal"], SIGSEGV);
+    EXPECT_NE(r["segv"].error.value_or("").find("signal 11 (SIGSEGV"), std::string::npos)
+        << r["segv"].error.value_or("");
+    EXPECT_EQ(r["abort"].worker["signal"], SIGABRT);
+    EXPECT_EQ(r["exit"].worker["exit_status"], 7);
+    EXPECT_EQ(r["hang"].status, "timeout");
+    EXPECT_NE(r["hang"].error.value_or("").find("wall-time limit of 1.5 s"), std::string::npos);
+    EXPECT_EQ(r["alloc"].status, "out_of_memory");
+    EXPECT_GE(r["alloc"].worker["peak_resident_mb"].get<double>(), 400.0);
+    EXPECT_LT(r["alloc"].worker["peak_resident_mb"].get<double>(), 2000.0);
     for (const auto& [label, rec] : r) {
-        EXPECT_TRUE(rec.contains("provenance")) << label;
-        EXPECT_EQ(rec["axes"]["filter"], label);
+        EXPECT_TRUE(!rec.provenance.is_null()) << label;
+        EXPECT_EQ(rec.axes["filter"], label);
     }
     // No core file was written by the crashing workers (core dumps are off in workers).
     EXPECT_EQ(cores(), cores_before);
@@ -205,7 +204,7 @@ TEST(Isolation, SameRecordsIsolatedAndInProcess) {
         std::remove(calls.c_str());
         return n;
     };
-    std::map<std::string, std::map<std::string, ojson>> results;
+    std::map<std::string, std::map<std::string, ojson>> results;  // comparable() JSON forms
     for (const auto& [name, isolate, jobs] :
          {std::tuple{"in-process", false, 1}, {"isolated-1", true, 1}, {"isolated-2", true, 2}}) {
         RunOptions opt;

@@ -92,13 +92,13 @@ TEST(Pairs, RunnerGivesBothViewsToTheStagesAndTheMetrics) {
     const RunSummary s = run_plan(plan, opt);
     ASSERT_EQ(s.ok, 2u);
     const auto records = load_records(opt.out_dir);
-    const ojson& a = records.at(plan.runs[0].run_id);
-    const ojson& b = records.at(plan.runs[1].run_id);
-    EXPECT_GT(a["counts"]["points_in_b"].get<size_t>(), 1000u);
+    const RunRecord& a = records.at(plan.runs[0].run_id);
+    const RunRecord& b = records.at(plan.runs[1].run_id);
+    EXPECT_GT(a.counts.at("points_in_b"), 1000u);
     // View 1 is B of the first pair and A of the second: the same cloud.
-    EXPECT_EQ(a["counts"]["points_in_b"], b["counts"]["points_in"]);
-    EXPECT_EQ(a["counts"]["points_out_b"], a["counts"]["points_in_b"]);  // identity
-    EXPECT_EQ(a["data_seed_b"], b["data_seed"]);
+    EXPECT_EQ(a.counts.at("points_in_b"), b.counts.at("points_in"));
+    EXPECT_EQ(a.counts.at("points_out_b"), a.counts.at("points_in_b"));  // identity
+    EXPECT_EQ(a.data_seed_b, b.data_seed);
 }
 
 TEST(Pairs, WiringExportReadsBackThroughCloudFolder) {

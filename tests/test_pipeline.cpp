@@ -33,7 +33,7 @@ std::string registration_manifest(const std::string& registration, const std::st
                   "rms_deviation_m", "inlier_ratio", "ransac_iterations"]})";
 }
 
-std::map<std::string, ojson> run_manifest(const TempDir& dir, const std::string& text) {
+std::map<std::string, RunRecord> run_manifest(const TempDir& dir, const std::string& text) {
     test::write_text(dir.file("m.json"), text);
     const Plan plan = load_plan(dir.file("m.json"));
     RunOptions opt;
@@ -52,8 +52,8 @@ TEST(Pipeline, IssFpfhRansacRegistersLidarPairs) {
     ASSERT_GE(records.size(), 10u);
     size_t ok = 0;
     for (const auto& [id, r] : records) {
-        ASSERT_EQ(r["status"], "ok") << r["error"];
-        const ojson& c = r["counts"];
+        ASSERT_EQ(r.status, "ok") << r.error.value_or("");
+        const ojson c = to_json(r)["counts"];
         EXPECT_EQ(c["keypoints.detector"], 256);
         EXPECT_EQ(c["keypoints_b.detector"], 256);
         EXPECT_GE(c["keypoints_detected.detector"].get<double>(), 256.0);
@@ -61,7 +61,7 @@ TEST(Pipeline, IssFpfhRansacRegistersLidarPairs) {
         EXPECT_EQ(c["correspondences.registration"].get<double>() +
                       c["keypoints_dropped_b.descriptor"].get<double>(),
                   256.0);  // one 1-NN match per described source keypoint
-        const ojson& m = r["metrics"];
+        const ojson m = to_json(r)["metrics"];
         EXPECT_GE(m["ransac_iterations"].get<double>(), 10.0);
         EXPECT_GT(m["inlier_ratio"].get<double>(), 0.0);
         EXPECT_LE(m["inlier_ratio"].get<double>(), 1.0);
@@ -82,12 +82,12 @@ TEST(Pipeline, IcpRefinesTheRansacAnswer) {
     ASSERT_EQ(coarse.size(), refined.size());
     double rte_coarse = 0, rte_refined = 0;
     for (const auto& [id, r] : refined) {
-        ASSERT_EQ(r["status"], "ok") << r["error"];
-        const std::string item = r["axes"]["dataset.item"];
+        ASSERT_EQ(r.status, "ok") << r.error.value_or("");
+        const std::string item = r.axes["dataset.item"];
         for (const auto& [cid, c] : coarse)
-            if (c["axes"]["dataset.item"] == item && c["metrics"]["success"].get<double>() > 0) {
-                rte_coarse += c["metrics"]["rte_m"].get<double>();
-                rte_refined += r["metrics"]["rte_m"].get<double>();
+            if (c.axes["dataset.item"] == item && c.metrics.at("success") > 0) {
+                rte_coarse += c.metrics.at("rte_m");
+                rte_refined += r.metrics.at("rte_m");
             }
     }
     EXPECT_GT(rte_coarse, 0.0);
@@ -108,9 +108,8 @@ TEST(Pipeline, LaterStagesDoNotChangeEarlierOutputs) {
     ASSERT_EQ(records.size(), 4u);
     std::map<double, std::set<double>> chamfer_by_ratio;
     for (const auto& [id, r] : records) {
-        ASSERT_EQ(r["status"], "ok") << r["error"];
-        chamfer_by_ratio[r["axes"]["pre.ratio"].get<double>()].insert(
-            r["metrics"]["chamfer_l1_avg"].get<double>());
+        ASSERT_EQ(r.status, "ok") << r.error.value_or("");
+        chamfer_by_ratio[r.axes["pre.ratio"].get<double>()].insert(r.metrics.at("chamfer_l1_avg"));
     }
     ASSERT_EQ(chamfer_by_ratio.size(), 2u);
     for (const auto& [ratio, values] : chamfer_by_ratio) EXPECT_EQ(values.size(), 1u) << ratio;
@@ -126,10 +125,10 @@ TEST(Pipeline, AnAlignerWithoutPairsFailsTheRunClearly) {
                  "reg": [{"method": "ransac"}]},
       "metrics": ["points_out"]})");
     ASSERT_EQ(records.size(), 1u);
-    const ojson& r = records.begin()->second;
-    EXPECT_EQ(r["status"], "failed");
-    EXPECT_NE(r["error"].get<std::string>().find("needs pairs of views"), std::string::npos)
-        << r["error"];
+    const RunRecord& r = records.begin()->second;
+    EXPECT_EQ(r.status, "failed");
+    EXPECT_NE(r.error.value_or("").find("needs pairs of views"), std::string::npos)
+        << r.error.value_or("");
 }
 
 }  // namespace

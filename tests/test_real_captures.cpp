@@ -187,11 +187,11 @@ TEST(RealCaptures, BunnyScansRegisterToTheGroundTruthPose) {
         {"metrics", {"transform_error"}}};
     const Plan plan = make_plan(manifest, "bunny.json");
     ASSERT_EQ(plan.runs.size(), 1u);
-    const ojson record = execute_run(plan, plan.runs[0], 2);
-    ASSERT_EQ(record["status"], "ok") << record["error"];
-    EXPECT_LE(record["metrics"]["rte_m"].get<double>(), 0.005);
-    EXPECT_LE(record["metrics"]["rre_deg"].get<double>(), 2.0);
-    EXPECT_EQ(record["counts"]["keypoints.detector"], 397);  // every point of bun0
+    const RunRecord record = execute_run(plan, plan.runs[0], 2);
+    ASSERT_EQ(record.status, "ok") << record.error.value_or("");
+    EXPECT_LE(record.metrics.at("rte_m"), 0.005);
+    EXPECT_LE(record.metrics.at("rre_deg"), 2.0);
+    EXPECT_EQ(record.counts.at("keypoints.detector"), 397);  // every point of bun0
     // The identity fails the bound: the scans are 34 deg apart.
     const Eigen::Matrix3d R = [&] {
         std::istringstream in(rows);

@@ -51,31 +51,29 @@ const size_t kFailed = 4;
 
 pcb::Plan report_plan() { return pcb::make_plan(ojson::parse(kManifest), "m.json"); }
 
-ojson make_record(const pcb::Plan& plan, const pcb::Run& run) {
+pcb::RunRecord make_record(const pcb::Plan& plan, const pcb::Run& run) {
     const size_t i = run.index;
-    ojson r;
-    r["schema"] = "pcbench-run/1";
-    r["run_id"] = run.run_id;
-    r["experiment"] = plan.name;
-    r["index"] = run.index;
-    r["status"] = i == kFailed ? "failed" : "ok";
-    r["error"] = i == kFailed ? ojson("stage 'filter': bad \"ratio\", really") : ojson(nullptr);
-    r["axes"] = run.axes;
-    r["metrics"]["chamfer_l1_avg"] = kChamfer[i];
-    if (!std::isnan(kHausdorff[i])) r["metrics"]["hausdorff"] = kHausdorff[i];
-    r["metrics"]["points_out"] = kPointsOut[i];
+    pcb::RunRecord r;
+    r.run_id = run.run_id;
+    r.experiment = plan.name;
+    r.index = run.index;
+    if (i == kFailed) r.fail("failed", "stage 'filter': bad \"ratio\", really");
+    r.axes = run.axes;
+    r.metrics.set("chamfer_l1_avg", kChamfer[i]);
+    if (!std::isnan(kHausdorff[i])) r.metrics.set("hausdorff", kHausdorff[i]);
+    r.metrics.set("points_out", kPointsOut[i]);
     const double t = 0.001 * static_cast<double>(i + 1);
-    r["metrics"]["time_s"] = t;
-    r["metrics"]["time_s.filter"] = t;
-    r["timings_s"]["filter"] = t;
-    r["counts"]["points_in"] = 50;
-    r["counts"]["points.filter"] = static_cast<int>(kPointsOut[i]);
-    r["counts"]["points_out"] = static_cast<int>(kPointsOut[i]);
+    r.metrics.set("time_s", t);
+    r.metrics.set("time_s.filter", t);
+    r.timings_s.set("filter", t);
+    r.counts.set("points_in", 50);
+    r.counts.set("points.filter", kPointsOut[i]);
+    r.counts.set("points_out", kPointsOut[i]);
     return r;
 }
 
-std::vector<ojson> make_records(const pcb::Plan& plan) {
-    std::vector<ojson> out;
+std::vector<pcb::RunRecord> make_records(const pcb::Plan& plan) {
+    std::vector<pcb::RunRecord> out;
     for (const auto& run : plan.runs) out.push_back(make_record(plan, run));
     return out;
 }
@@ -114,7 +112,7 @@ using pcb::test::TempDir;
 class ReportTables : public ::testing::Test {
 protected:
     pcb::Plan plan = report_plan();
-    std::vector<ojson> records = make_records(plan);
+    std::vector<pcb::RunRecord> records = make_records(plan);
     std::vector<pcb::Table> tables = pcb::build_tables(plan, records);
     std::string id(size_t i) const { return plan.runs[i].run_id; }
 };
@@ -281,14 +279,14 @@ TEST_F(ReportTables, WiringWriteTablesFilesAndFormats) {
 
 TEST(ReportRunsCsv, OneRowPerPlannedRunRoundTrips) {
     const pcb::Plan plan = report_plan();
-    const std::vector<ojson> made = make_records(plan);
-    std::map<std::string, ojson> stored;
+    const std::vector<pcb::RunRecord> made = make_records(plan);
+    std::map<std::string, pcb::RunRecord> stored;
     for (size_t i = 0; i < made.size(); ++i)
-        if (i != 2) stored[made[i]["run_id"].get<std::string>()] = made[i];
-    const std::vector<ojson> records = pcb::plan_records(plan, stored);
+        if (i != 2) stored[made[i].run_id] = made[i];
+    const std::vector<pcb::RunRecord> records = pcb::plan_records(plan, stored);
     ASSERT_EQ(records.size(), plan.runs.size());
-    EXPECT_EQ(records[2]["status"], "missing");
-    EXPECT_EQ(records[2]["axes"], plan.runs[2].axes);
+    EXPECT_EQ(records[2].status, "missing");
+    EXPECT_EQ(records[2].axes, plan.runs[2].axes);
 
     TempDir dir;
     const std::string path = dir.file("runs.csv");
@@ -318,7 +316,7 @@ TEST(ReportRunsCsv, OneRowPerPlannedRunRoundTrips) {
     };
     for (size_t i = 0; i < records.size(); ++i) {
         const auto& f = rows[i + 1];
-        const ojson& r = records[i];
+        const ojson r = pcb::to_json(records[i]);  // its stored form, counts as integers
         ASSERT_EQ(f.size(), header.size()) << i;
         EXPECT_EQ(f[0], plan.runs[i].run_id);
         EXPECT_EQ(f[1], i == 2 ? "missing" : i == kFailed ? "failed" : "ok");
@@ -368,11 +366,13 @@ TEST(ReportSplitDeathTest, AxisMissingFromSomeRunsGivesAnEmptySplitValue) {
                   "split": "filter.ratio"}]})"),
                                           "m.json");
     ASSERT_FALSE(plan.runs[0].axes.contains("filter.ratio"));
-    std::vector<ojson> records;
+    std::vector<pcb::RunRecord> records;
     for (const auto& run : plan.runs) {
-        ojson r = {{"run_id", run.run_id}, {"index", run.index},
-                   {"status", "ok"},       {"error", nullptr},
-                   {"axes", run.axes},     {"metrics", {{"points_out", 5.0}}}};
+        pcb::RunRecord r;
+        r.run_id = run.run_id;
+        r.index = run.index;
+        r.axes = run.axes;
+        r.metrics.set("points_out", 5.0);
         records.push_back(r);
     }
     EXPECT_EXIT(

@@ -25,18 +25,17 @@ TEST(ReportPooled, CellPoolsTheRunsStatistics) {
     // Run 1: 10 output points at mean 0.1 from G, 40 ground-truth points at mean 0.3.
     // Run 2: 30 output points at mean 0.5, 10 ground-truth points at mean 0.1.
     const double stats[2][4] = {{1.0, 10, 12.0, 40}, {15.0, 30, 1.0, 10}};
-    std::vector<ojson> records;
+    std::vector<RunRecord> records;
     for (size_t i = 0; i < 2; ++i) {
-        ojson r;
-        r["run_id"] = plan.runs[i].run_id;
-        r["status"] = "ok";
-        r["axes"] = plan.runs[i].axes;
+        RunRecord r;
+        r.run_id = plan.runs[i].run_id;
+        r.axes = plan.runs[i].axes;
         const double mean_p = stats[i][0] / stats[i][1], mean_g = stats[i][2] / stats[i][3];
-        r["metrics"] = {{"chamfer_l1_avg", 0.5 * (mean_p + mean_g)}};
-        r["pool_stats"]["chamfer_l1_avg"] = {{"sum_p", stats[i][0]},
-                                             {"n_p", stats[i][1]},
-                                             {"sum_g", stats[i][2]},
-                                             {"n_g", stats[i][3]}};
+        r.metrics.set("chamfer_l1_avg", 0.5 * (mean_p + mean_g));
+        r.pool_stats["chamfer_l1_avg"] = {{"sum_p", stats[i][0]},
+                                          {"n_p", stats[i][1]},
+                                          {"sum_g", stats[i][2]},
+                                          {"n_g", stats[i][3]}};
         records.push_back(r);
     }
     const auto tables = build_tables(plan, records);

@@ -34,14 +34,13 @@ std::string error_of(const ojson& m) {
 
 TEST(ReportRegressions, RecordsTakeLabelsAndIndexFromThePlan) {
     const Plan plan = make_plan(manifest("[]"), "m.json");
-    ojson stale;
-    stale["run_id"] = plan.runs[1].run_id;
-    stale["index"] = 0;
-    stale["status"] = "ok";
-    stale["axes"] = {{"filter", "old label"}};
+    RunRecord stale;
+    stale.run_id = plan.runs[1].run_id;
+    stale.index = 0;
+    stale.axes = {{"filter", "old label"}};
     const auto records = plan_records(plan, {{plan.runs[1].run_id, stale}});
-    EXPECT_EQ(records[1]["axes"], plan.runs[1].axes);
-    EXPECT_EQ(records[1]["index"], 1);
+    EXPECT_EQ(records[1].axes, plan.runs[1].axes);
+    EXPECT_EQ(records[1].index, 1u);
 }
 
 TEST(ReportRegressions, TitleBracesAndValueVariantsAreCheckedUpFront) {
@@ -71,12 +70,11 @@ TEST(ReportRegressions, MalformedBaselineNamesTheFile) {
     const ojson baseline = ojson::parse(
         R"({"schema": "pcbench-baseline/1", "policy": {"abs_tol": "0.1"},
             "runs": {"x": {"metrics": {"chamfer_l1_avg": 1.0}}}})");
-    ojson record;
-    record["run_id"] = "x";
-    record["status"] = "ok";
-    record["metrics"] = {{"chamfer_l1_avg", 1.0}};
+    RunRecord record;
+    record.run_id = "x";
+    record.metrics.set("chamfer_l1_avg", 1.0);
     try {
-        compare_to_baseline({record}, baseline, "b.json");
+        compare_to_baseline(std::vector<RunRecord>{record}, baseline, "b.json");
         FAIL() << "accepted";
     } catch (const Error& e) {
         EXPECT_NE(std::string(e.what()).find("b.json: malformed baseline"), std::string::npos)

@@ -61,9 +61,9 @@ const ojson kMore = ojson::parse(
         {"metric": "nuc", "params": {"p": 0.01, "disks": 500}}])");
 
 std::map<std::string, ojson> comparable_records(const std::string& dir) {
-    std::map<std::string, ojson> out;
-    for (auto [id, r] : load_records(dir)) {
-        r = test::comparable(r);
+    std::map<std::string, ojson> out;  // comparable() JSON forms
+    for (const auto& [id, rec] : load_records(dir)) {
+        ojson r = test::comparable(rec);
         for (const char* k : {"rescored", "outputs"}) r.erase(k);
         out[id] = r;
     }
@@ -93,7 +93,7 @@ TEST_P(Rescore, AddedMetricsAreComputedForStoredRunsOnly) {
     RunOptions opt = options(t.file("out"), 2);
     opt.keep_outputs = keep;
     const RunSummary s1 = run_plan(first, opt);
-    ASSERT_EQ(s1.ok, 4u) << load_records(opt.out_dir).begin()->second.dump(1);
+    ASSERT_EQ(s1.ok, 4u) << to_json(load_records(opt.out_dir).begin()->second).dump(1);
     EXPECT_EQ(lines_in(counter), 2u);  // the external filter ran once per sample
     const auto before = load_records(opt.out_dir);
     const ojson baseline = make_baseline(first, plan_records(first, before));
@@ -106,17 +106,17 @@ TEST_P(Rescore, AddedMetricsAreComputedForStoredRunsOnly) {
     EXPECT_EQ(lines_in(counter), keep ? 2u : 4u);
     const auto after = load_records(opt.out_dir);
     for (const auto& [id, r] : after) {
-        const ojson& old = before.at(id);
+        const RunRecord& old = before.at(id);
         // What the record held is kept as it was, timings included.
-        for (const auto& [k, v] : old["metrics"].items()) EXPECT_EQ(r["metrics"][k], v) << k;
-        EXPECT_EQ(r["counts"], old["counts"]);
-        EXPECT_EQ(r["timings_s"]["filter"], old["timings_s"]["filter"]);
-        ASSERT_TRUE(r.contains("rescored"));
-        EXPECT_EQ(r["rescored"][0]["from"], keep ? "kept outputs" : "stages run again");
-        EXPECT_EQ(r["metric_entries"].size(), 5u);
-        EXPECT_TRUE(r["metrics"].contains("hausdorff"));
-        EXPECT_TRUE(r["metrics"].contains("fscore@0.005"));
-        EXPECT_TRUE(r["metrics"].contains("nuc@0.01")) << r["metrics"].dump();
+        for (const auto& [k, v] : old.metrics) EXPECT_EQ(r.metrics.at(k), v) << k;
+        EXPECT_EQ(r.counts, old.counts);
+        EXPECT_EQ(r.timings_s.at("filter"), old.timings_s.at("filter"));
+        ASSERT_TRUE(!r.rescored.is_null());
+        EXPECT_EQ(r.rescored[0]["from"], keep ? "kept outputs" : "stages run again");
+        EXPECT_EQ(r.metric_entries.size(), 5u);
+        EXPECT_TRUE(r.metrics.contains("hausdorff"));
+        EXPECT_TRUE(r.metrics.contains("fscore@0.005"));
+        EXPECT_TRUE(r.metrics.contains("nuc@0.01")) << to_json(r)["metrics"].dump();
     }
     // The same records as a fresh run with every metric (timings aside; the same command, so the
     // same run ids).
@@ -180,10 +180,10 @@ TEST(RescoreOutputs, DamagedOutputFallsBackToTheStages) {
     m2["metrics"] = kMore;
     ASSERT_EQ(run_plan(make_plan(m2, t.file("m.json")), opt).rescored, 1u);
     EXPECT_EQ(lines_in(counter), 2u);
-    const ojson r = load_records(opt.out_dir).begin()->second;
-    EXPECT_EQ(r["rescored"][0]["from"], "stages run again");
-    EXPECT_NE(r["rescored"][0]["why"].get<std::string>().find("damaged"), std::string::npos)
-        << r["rescored"][0].dump();
+    const RunRecord r = load_records(opt.out_dir).begin()->second;
+    EXPECT_EQ(r.rescored[0]["from"], "stages run again");
+    EXPECT_NE(r.rescored[0]["why"].get<std::string>().find("damaged"), std::string::npos)
+        << r.rescored[0].dump();
 }
 
 TEST(RescoreOutputs, CloudsAndKeypointsRoundTripBitForBit) {

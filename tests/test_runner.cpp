@@ -60,22 +60,22 @@ TEST(Runner, RecordsFailuresAndResumes) {
     const auto records = load_records(opt.out_dir);
     ASSERT_EQ(records.size(), 10u);
     for (const auto& run : plan.runs) {
-        const ojson& r = records.at(run.run_id);
-        EXPECT_EQ(r["schema"], "pcbench-run/1");
-        EXPECT_EQ(r["axes"], run.axes);
+        const RunRecord& r = records.at(run.run_id);
+        EXPECT_EQ(to_json(r)["schema"], "pcbench-run/1");
+        EXPECT_EQ(r.axes, run.axes);
         const bool broken = run.stages[0].label == "broken";
-        EXPECT_EQ(r["status"], broken ? "failed" : "ok");
+        EXPECT_EQ(r.status, broken ? "failed" : "ok");
         if (broken) {
-            EXPECT_NE(r["error"].get<std::string>().find("use a larger leaf_m"), std::string::npos);
+            EXPECT_NE(r.error.value_or("").find("use a larger leaf_m"), std::string::npos);
             continue;
         }
-        EXPECT_GT(r["metrics"]["chamfer_l1_avg"].get<double>(), 0.0);
-        EXPECT_EQ(r["counts"]["points_out"], r["metrics"]["points_out"]);
+        EXPECT_GT(r.metrics.at("chamfer_l1_avg"), 0.0);
+        EXPECT_EQ(r.counts.at("points_out"), r.metrics.at("points_out"));
         for (const char* key :
              {"git_commit", "git_dirty", "pcbench_version", "compiler", "pcl_version",
               "open3d_version", "cgal_version", "threads", "seed", "host", "start", "end"})
-            EXPECT_TRUE(r["provenance"].contains(key)) << key;
-        EXPECT_EQ(r["provenance"]["seed"], run.seed);
+            EXPECT_TRUE(r.provenance.contains(key)) << key;
+        EXPECT_EQ(r.provenance["seed"], run.seed);
     }
     // Resume: the ok runs are skipped, the failed ones run again (and fail again).
     const RunSummary second = run_plan(plan, opt);
@@ -153,8 +153,8 @@ TEST(Runner, StageCountsReachTheRecord) {
     opt.out_dir = dir.file("out");
     opt.progress = false;
     ASSERT_EQ(run_plan(plan, opt).ok, 1u);
-    const ojson r = load_records(opt.out_dir).begin()->second;
-    const ojson& c = r["counts"];
+    const RunRecord r = load_records(opt.out_dir).begin()->second;
+    const ojson c = to_json(r)["counts"];
     EXPECT_EQ(c["neurons.smooth"], 50);
     EXPECT_EQ(c["points.smooth"], 50);
     EXPECT_EQ(c["signals.smooth"].get<double>(),
@@ -190,12 +190,12 @@ TEST(Runner, KilledSweepCompletesOnRerunWithoutCorruptRecords) {
     const auto before = load_records(out);
     ASSERT_GE(before.size(), 3u);
     ASSERT_LT(before.size(), plan.runs.size()) << "the sweep finished before the kill";
-    for (const auto& [id, r] : before) EXPECT_TRUE(r.contains("provenance")) << id;
+    for (const auto& [id, r] : before) EXPECT_TRUE(!r.provenance.is_null()) << id;
 
     const auto rerun = test::run_command({PCB_CLI, "run", manifest, "--out", out, "--jobs", "2"});
     EXPECT_EQ(rerun.status, 1) << rerun.output;  // only the broken runs fail
     size_t ok_before = 0;
-    for (const auto& [id, r] : before) ok_before += r["status"] == "ok";
+    for (const auto& [id, r] : before) ok_before += r.status == "ok";
     EXPECT_NE(rerun.output.find(std::to_string(ok_before) + " already stored as ok"),
               std::string::npos)
         << rerun.output;
@@ -203,12 +203,11 @@ TEST(Runner, KilledSweepCompletesOnRerunWithoutCorruptRecords) {
     EXPECT_EQ(after.size(), plan.runs.size());
     for (const auto& run : plan.runs) {
         ASSERT_TRUE(after.count(run.run_id)) << run.run_id;
-        EXPECT_EQ(after.at(run.run_id)["status"],
-                  run.stages[0].label == "broken" ? "failed" : "ok");
+        EXPECT_EQ(after.at(run.run_id).status, run.stages[0].label == "broken" ? "failed" : "ok");
     }
     for (const auto& [id, r] : before)  // stored ok records were kept, not run again
-        if (r["status"] == "ok") {
-            EXPECT_EQ(after.at(id), r) << id;
+        if (r.status == "ok") {
+            EXPECT_EQ(to_json(after.at(id)), to_json(r)) << id;
         }
     size_t files = 0;
     for (const auto& f : test::list_files(runs_dir(out))) {

@@ -129,7 +129,7 @@ TEST(StageCache, OneComputationPerViewAndTheSameRecords) {
     test::TempDir dir;
     const Plan plan = plan_in(dir, kManifest);
     ASSERT_EQ(plan.runs.size(), 12u);
-    std::vector<ojson> reference;
+    std::vector<ojson> reference;  // comparable() JSON forms
     g_slow_calls = 0;
     for (const auto& r : plan.runs) reference.push_back(comparable(execute_run(plan, r, 1)));
     EXPECT_EQ(g_slow_calls.load(), 24) << "without the cache: two views per run";

@@ -17,6 +17,15 @@ extern char** environ;
 
 namespace pcb::test {
 
+nlohmann::ordered_json comparable(const RunRecord& rec) {
+    nlohmann::ordered_json r = to_json(rec);
+    r.erase("provenance");
+    r.erase("timings_s");
+    for (auto it = r["metrics"].begin(); it != r["metrics"].end();)
+        it = it.key().rfind("time_s", 0) == 0 ? r["metrics"].erase(it) : std::next(it);
+    return r;
+}
+
 namespace fs = std::filesystem;
 
 TempDir::TempDir() {

@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "harness/record.hpp"
+
 namespace pcb::test {
 
 /// `<repository>/tests/data/<relative>`: the tests' data lives under the repository only (a
@@ -26,15 +28,9 @@ inline std::string py_prefix() { return "/usr/bin/python3 " + test_data("externa
 /// `/usr/bin/python3 <repository>/tests/data/external/<script>`.
 inline std::string py(const std::string& script) { return py_prefix() + script; }
 
-/// A run record without what may differ between two executions of the same run (provenance,
-/// timings, time_s metrics).
-inline nlohmann::ordered_json comparable(nlohmann::ordered_json r) {
-    r.erase("provenance");
-    r.erase("timings_s");
-    for (auto it = r["metrics"].begin(); it != r["metrics"].end();)
-        it = it.key().rfind("time_s", 0) == 0 ? r["metrics"].erase(it) : std::next(it);
-    return r;
-}
+/// A run record's JSON form without what may differ between two executions of the same run
+/// (provenance, timings, time_s metrics, the worker's resident memory).
+nlohmann::ordered_json comparable(const RunRecord& r);
 
 /// A fresh empty folder under the system temp dir, removed by the destructor.
 struct TempDir {
