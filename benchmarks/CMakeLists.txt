@@ -37,3 +37,6 @@ target_link_libraries(bench_registration PRIVATE pcb_objects benchmark::benchmar
 
 add_executable(bench_upsampling bench_upsampling.cpp)
 target_link_libraries(bench_upsampling PRIVATE pcb_objects benchmark::benchmark)
+
+add_executable(bench_report bench_report.cpp)
+target_link_libraries(bench_report PRIVATE pcb_objects benchmark::benchmark)

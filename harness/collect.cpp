@@ -8,14 +8,16 @@
 
 namespace pcb {
 
-std::vector<RunRecord> plan_records(const Plan& plan,
-                                    const std::map<std::string, RunRecord>& stored) {
+namespace {
+template <class Map, class Take>
+std::vector<RunRecord> in_plan_order(const Plan& plan, Map& stored, Take take) {
     std::vector<RunRecord> out;
+    out.reserve(plan.runs.size());
     for (const auto& run : plan.runs) {
         auto it = stored.find(run.run_id);
         RunRecord r;
         if (it != stored.end()) {
-            r = it->second;
+            r = take(it->second);
         } else {
             r.run_id = run.run_id;
             r.status = status::missing;
@@ -26,6 +28,16 @@ std::vector<RunRecord> plan_records(const Plan& plan,
         out.push_back(std::move(r));
     }
     return out;
+}
+}  // namespace
+
+std::vector<RunRecord> plan_records(const Plan& plan,
+                                    const std::map<std::string, RunRecord>& stored) {
+    return in_plan_order(plan, stored, [](const RunRecord& r) { return r; });
+}
+
+std::vector<RunRecord> plan_records(const Plan& plan, std::map<std::string, RunRecord>&& stored) {
+    return in_plan_order(plan, stored, [](RunRecord& r) { return std::move(r); });
 }
 
 std::string csv_field(const std::string& s) {

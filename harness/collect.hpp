@@ -15,6 +15,8 @@ namespace pcb {
 /// status "missing" and its axes.
 std::vector<RunRecord> plan_records(const Plan& plan,
                                     const std::map<std::string, RunRecord>& stored);
+/// Same, moving the records out of `stored` (no copies: what `report` does with 10^5 records).
+std::vector<RunRecord> plan_records(const Plan& plan, std::map<std::string, RunRecord>&& stored);
 
 /// RFC 4180 CSV field.
 std::string csv_field(const std::string& s);

@@ -1,8 +1,12 @@
 #include "harness/store.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <iostream>
+#include <optional>
+#include <thread>
+#include <vector>
 
 #include "core/error.hpp"
 #include "core/fs.hpp"
@@ -36,6 +40,7 @@ std::map<std::string, RunRecord> load_records(const std::string& out_dir, bool c
     const fs::path dir = runs_dir(out_dir);
     std::error_code ec;
     if (!fs::is_directory(dir, ec)) return out;
+    std::vector<fs::path> files;
     for (const auto& entry : fs::directory_iterator(dir)) {
         const std::string name = entry.path().filename().string();
         if (is_atomic_temp_name(name)) {
@@ -50,15 +55,35 @@ std::map<std::string, RunRecord> load_records(const std::string& out_dir, bool c
             if (clean_temp && age_s > 600.0) fs::remove(entry.path(), ec);
             continue;
         }
-        if (entry.path().extension() != ".json") continue;
-        try {
-            RunRecord r = read_record(entry.path().string());
-            if (r.run_id + ".json" != name)
-                throw Error(entry.path().string() + ": run_id does not match the file name");
-            std::string id = r.run_id;
-            out.emplace(std::move(id), std::move(r));
-        } catch (const std::exception& e) {
-            std::cerr << "pcbench: ignoring unreadable record: " << e.what() << "\n";
+        if (entry.path().extension() == ".json") files.push_back(entry.path());
+    }
+    std::sort(files.begin(), files.end());  // messages in a stable order
+    // Parsing dominates (10^5 records): one slice of the files per hardware thread.
+    std::vector<std::optional<RunRecord>> read(files.size());
+    std::vector<std::string> errors(files.size());
+    const size_t workers = std::max<size_t>(
+        1, std::min<size_t>(std::thread::hardware_concurrency(), files.size() / 256 + 1));
+    std::vector<std::thread> pool;
+    for (size_t w = 0; w < workers; ++w)
+        pool.emplace_back([&, w] {
+            for (size_t i = w; i < files.size(); i += workers) {
+                try {
+                    RunRecord r = read_record(files[i].string());
+                    if (r.run_id + ".json" != files[i].filename().string())
+                        throw Error(files[i].string() + ": run_id does not match the file name");
+                    read[i] = std::move(r);
+                } catch (const std::exception& e) {
+                    errors[i] = e.what();
+                }
+            }
+        });
+    for (auto& t : pool) t.join();
+    for (size_t i = 0; i < files.size(); ++i) {
+        if (read[i]) {
+            std::string id = read[i]->run_id;
+            out.emplace(std::move(id), std::move(*read[i]));
+        } else {
+            std::cerr << "pcbench: ignoring unreadable record: " << errors[i] << "\n";
         }
     }
     return out;
