@@ -33,9 +33,8 @@ void recording_failure(RunRecord& record, Body body) {
         body();
     } catch (const ProcessError& e) {
         record.fail(e.timed_out() ? status::timeout : status::failed, e.what());
-        record.process = {{"command", e.command()},    {"exit_status", e.exit_status()},
-                          {"signal", e.signal()},      {"timed_out", e.timed_out()},
-                          {"stdout", e.stdout_tail()}, {"stderr", e.stderr_tail()}};
+        record.process = process_info(e.command(), e.exit_status(), e.signal(), e.timed_out(),
+                                      e.stdout_tail(), e.stderr_tail());
     } catch (const std::exception& e) {
         record.fail(status::failed, e.what());
     }
@@ -78,15 +77,16 @@ RunRecord rescore_run(const Plan& plan, const Run& run, RunRecord record, const 
                       DatasetCache& cache, StageCache* stages) {
     const auto metrics = missing_metrics(plan, record);
     if (metrics.empty()) return record;
-    ojson note = {{"at", utc_now_iso()}, {"metrics", ojson::array()}};
-    for (const MetricSpec* m : metrics) note["metrics"].push_back(m->name);
+    const std::string at = utc_now_iso();
+    std::vector<std::string> names;
+    for (const MetricSpec* m : metrics) names.push_back(m->name);
+    bool from_outputs = false;
+    std::string why;
     recording_failure(record, [&] {
         std::shared_ptr<const DatasetItem> item = cache.get(run);
-        std::string why;
         std::optional<ChainOutputs> out = load_outputs(opt.out_dir, record, why);
-        note["from"] = out ? "kept outputs" : "stages run again";
+        from_outputs = out.has_value();
         if (!out) {
-            note["why"] = why;
             RunRecord scratch;
             out = run_chain(run, *item, opt.threads, scratch, stages);
             // The stages' times a timing metric reads are the stored run's own.
@@ -98,7 +98,7 @@ RunRecord rescore_run(const Plan& plan, const Run& run, RunRecord record, const 
     });
     if (!record.ok()) record.error = "rescore: " + record.error.value_or("");
     if (!record.rescored.is_array()) record.rescored = ojson::array();
-    record.rescored.push_back(note);
+    record.rescored.push_back(rescore_note(at, names, from_outputs, why));
     return record;
 }
 

@@ -137,4 +137,32 @@ RunRecord record_from_json(const ojson& j, const std::string& where) {
     return r;
 }
 
+ojson process_info(const std::string& command, int exit_status, int signal, bool timed_out,
+                   const std::string& stdout_tail, const std::string& stderr_tail) {
+    return {{"command", command},     {"exit_status", exit_status}, {"signal", signal},
+            {"timed_out", timed_out}, {"stdout", stdout_tail},      {"stderr", stderr_tail}};
+}
+
+ojson worker_info(const std::string& description, std::optional<int> signal,
+                  std::optional<int> exit_status) {
+    ojson w = {{"description", description}};
+    if (signal) w["signal"] = *signal;
+    if (exit_status) w["exit_status"] = *exit_status;
+    return w;
+}
+
+void set_peak_resident_mb(RunRecord& r, double mb) {
+    if (!r.worker.is_object()) r.worker = ojson::object();
+    r.worker["peak_resident_mb"] = mb;
+}
+
+ojson rescore_note(const std::string& at, const std::vector<std::string>& metrics,
+                   bool from_outputs, const std::string& why) {
+    ojson note = {{"at", at},
+                  {"metrics", metrics},
+                  {"from", from_outputs ? "kept outputs" : "stages run again"}};
+    if (!from_outputs) note["why"] = why;
+    return note;
+}
+
 }  // namespace pcb

@@ -84,6 +84,20 @@ struct RunRecord {
     }
 };
 
+/// The inner objects of a record, built here so that their keys are spelled once.
+/// process: an external command that failed (core/process.hpp ProcessError's fields).
+ojson process_info(const std::string& command, int exit_status, int signal, bool timed_out,
+                   const std::string& stdout_tail, const std::string& stderr_tail);
+/// worker: how the run's worker process ended ("signal 11 (SIGSEGV: ...)", the signal or the
+/// exit status), and its peak resident memory when it was watched.
+ojson worker_info(const std::string& description, std::optional<int> signal,
+                  std::optional<int> exit_status);
+void set_peak_resident_mb(RunRecord& r, double mb);
+/// One entry of rescored: when, which metrics, from kept outputs or by running the stages again
+/// (and why not from kept outputs).
+ojson rescore_note(const std::string& at, const std::vector<std::string>& metrics,
+                   bool from_outputs, const std::string& why);
+
 /// The record's JSON form (above).
 ojson to_json(const RunRecord& r);
 /// Reads a record; throws pcb::Error "<where>: <what is wrong>" when it is not one.

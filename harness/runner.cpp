@@ -379,13 +379,15 @@ private:
         Slot& slot = slots_[s];
         const Job& job = jobs_[*slot.job];
         if (wait_status) {
-            ojson w = {{"description", describe_wait_status(*wait_status)}};
-            if (WIFSIGNALED(*wait_status)) w["signal"] = WTERMSIG(*wait_status);
-            if (WIFEXITED(*wait_status)) w["exit_status"] = WEXITSTATUS(*wait_status);
-            record.worker = w;
+            record.worker =
+                worker_info(describe_wait_status(*wait_status),
+                            WIFSIGNALED(*wait_status) ? std::optional<int>(WTERMSIG(*wait_status))
+                                                      : std::nullopt,
+                            WIFEXITED(*wait_status) ? std::optional<int>(WEXITSTATUS(*wait_status))
+                                                    : std::nullopt);
         }
         if (!record.ok() && slot.peak_bytes > 0)
-            record.worker["peak_resident_mb"] = static_cast<double>(slot.peak_bytes) / 1048576.0;
+            set_peak_resident_mb(record, static_cast<double>(slot.peak_bytes) / 1048576.0);
         const double seconds = seconds_since(slot.start);
         slot.job.reset();
         sweep_.end(job, record, seconds);
