@@ -16,6 +16,7 @@ namespace {
 constexpr char kMagic[] = "PCBOUT1\n";
 constexpr size_t kMagicSize = 8;
 constexpr uint8_t kCloud = 1, kKeypoints = 2;
+constexpr char kStageMagic[] = "PCBSTG1\n";
 
 template <class T>
 void put(std::string& out, const T& v) {
@@ -47,6 +48,14 @@ public:
             fail("not a pcbench output file");
         at_ = kMagicSize;
         if (get<uint8_t>() != kind) fail("holds another kind of output");
+    }
+    void skip(size_t n) { at_ += n; }
+    // A length-prefixed (uint64) chunk.
+    std::string chunk() {
+        const auto n = get<uint64_t>();
+        if (n > b_.size() - at_) fail("ends early");
+        at_ += n;
+        return b_.substr(at_ - n, n);
     }
     void end() const {
         if (at_ != b_.size()) fail("has trailing bytes");
@@ -140,6 +149,38 @@ Keypoints decode_keypoints(const std::string& bytes, const std::string& where) {
     if (flags & 2) r.get_array(k.response, n);
     r.end();
     return k;
+}
+
+std::string encode_stage_output(const StageOutput& o) {
+    std::string out(kStageMagic, kMagicSize);
+    auto chunk = [&](const std::string& bytes) {
+        put(out, static_cast<uint64_t>(bytes.size()));
+        out += bytes;
+    };
+    chunk(json{{"seconds", o.seconds}, {"counts", o.counts}, {"keypoints", o.keypoints.has_value()}}
+              .dump());
+    chunk(encode_cloud(o.cloud));
+    if (o.keypoints) chunk(encode_keypoints(*o.keypoints));
+    return out;
+}
+
+StageOutput decode_stage_output(const std::string& bytes, const std::string& where) {
+    if (bytes.compare(0, kMagicSize, kStageMagic) != 0)
+        throw Error(where + ": not a stage-cache file");
+    Reader r(bytes, where);
+    r.skip(kMagicSize);
+    StageOutput o;
+    try {
+        const json head = json::parse(r.chunk());
+        o.seconds = head.at("seconds").get<double>();
+        o.counts = head.at("counts").get<std::vector<std::pair<std::string, double>>>();
+        o.cloud = decode_cloud(r.chunk(), where);
+        if (head.at("keypoints").get<bool>()) o.keypoints = decode_keypoints(r.chunk(), where);
+    } catch (const json::exception& e) {
+        throw Error(where + ": " + e.what());
+    }
+    r.end();
+    return o;
 }
 
 ojson store_outputs(const std::string& out_dir, const ChainOutputs& out) {

@@ -20,6 +20,7 @@
 #include <string>
 
 #include "harness/pipeline.hpp"
+#include "harness/stage_cache.hpp"
 
 namespace pcb {
 
@@ -39,5 +40,11 @@ std::string encode_cloud(const Cloud& c);
 Cloud decode_cloud(const std::string& bytes, const std::string& where);
 std::string encode_keypoints(const Keypoints& k);
 Keypoints decode_keypoints(const std::string& bytes, const std::string& where);
+
+/// One stage-cache output (harness/stage_cache.hpp disk tier) as its file's bytes, and back:
+/// "PCBSTG1\n", then length-prefixed (uint64) chunks: a JSON head {seconds, counts, keypoints},
+/// the cloud (encode_cloud), and the keypoints (encode_keypoints) when it has them.
+std::string encode_stage_output(const StageOutput& o);
+StageOutput decode_stage_output(const std::string& bytes, const std::string& where);
 
 }  // namespace pcb

@@ -1,6 +1,5 @@
 #include "harness/stage_cache.hpp"
 
-#include <cstring>
 #include <filesystem>
 
 #include "core/error.hpp"
@@ -12,59 +11,7 @@ namespace pcb {
 
 namespace {
 constexpr double kKeepAboveSeconds = 0.02;
-constexpr char kMagic[] = "PCBSTG1\n";
-
-void put_u64(std::string& out, uint64_t v) { out.append(reinterpret_cast<const char*>(&v), 8); }
-uint64_t get_u64(const std::string& b, size_t& at, const std::string& where) {
-    if (b.size() - at < 8) throw Error(where + ": ends early (byte " + std::to_string(at) + ")");
-    uint64_t v;
-    std::memcpy(&v, b.data() + at, 8);
-    at += 8;
-    return v;
-}
-std::string get_bytes(const std::string& b, size_t& at, const std::string& where) {
-    const uint64_t n = get_u64(b, at, where);
-    if (n > b.size() - at) throw Error(where + ": ends early (byte " + std::to_string(at) + ")");
-    at += n;
-    return b.substr(at - n, n);
-}
 }  // namespace
-
-std::string StageCache::encode(const StageOutput& o) {
-    json head = {
-        {"seconds", o.seconds}, {"counts", o.counts}, {"keypoints", o.keypoints.has_value()}};
-    std::string out(kMagic, 8);
-    const std::string h = head.dump();
-    put_u64(out, h.size());
-    out += h;
-    const std::string c = encode_cloud(o.cloud);
-    put_u64(out, c.size());
-    out += c;
-    if (o.keypoints) {
-        const std::string k = encode_keypoints(*o.keypoints);
-        put_u64(out, k.size());
-        out += k;
-    }
-    return out;
-}
-
-StageOutput StageCache::decode(const std::string& b, const std::string& where) {
-    if (b.compare(0, 8, kMagic) != 0) throw Error(where + ": not a stage-cache file");
-    size_t at = 8;
-    StageOutput o;
-    try {
-        const json head = json::parse(get_bytes(b, at, where));
-        o.seconds = head.at("seconds").get<double>();
-        o.counts = head.at("counts").get<std::vector<std::pair<std::string, double>>>();
-        o.cloud = decode_cloud(get_bytes(b, at, where), where);
-        if (head.at("keypoints").get<bool>())
-            o.keypoints = decode_keypoints(get_bytes(b, at, where), where);
-    } catch (const json::exception& e) {
-        throw Error(where + ": " + e.what());
-    }
-    if (at != b.size()) throw Error(where + ": has trailing bytes");
-    return o;
-}
 
 void StageCache::set_disk(std::string dir) { disk_ = std::move(dir); }
 
@@ -116,7 +63,8 @@ StageCache::Ptr StageCache::get(const std::string& key, const std::function<Stag
             std::error_code ec;
             if (std::filesystem::exists(file, ec)) {
                 try {
-                    out = std::make_shared<const StageOutput>(decode(read_file(file), file));
+                    out = std::make_shared<const StageOutput>(
+                        decode_stage_output(read_file(file), file));
                     lock.lock();
                     --computed_, ++disk_hits_;
                     lock.unlock();
@@ -129,7 +77,7 @@ StageCache::Ptr StageCache::get(const std::string& key, const std::function<Stag
             out = std::make_shared<const StageOutput>(make());
             if (!file.empty() && out->seconds >= kKeepAboveSeconds) {
                 try {
-                    atomic_write_string(file, encode(*out));
+                    atomic_write_string(file, encode_stage_output(*out));
                 } catch (const std::exception&) {  // e.g. disk full: the memory tier still has it
                 }
             }

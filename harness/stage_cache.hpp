@@ -59,10 +59,7 @@ public:
     /// whichever worker computed it. Files that cannot be read are recomputed.
     void set_disk(std::string dir);
     size_t disk_hits() const;  // outputs read from disk instead of computed
-
-    /// One output as the bytes of its disk file, and back (throws pcb::Error naming `where`).
-    static std::string encode(const StageOutput& out);
-    static StageOutput decode(const std::string& bytes, const std::string& where);
+    // The disk file's bytes: harness/outputs.hpp encode_stage_output.
 
 private:
     void forget(const std::string& key);  // drops the value (and the slot when unused); locked

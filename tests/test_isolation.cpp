@@ -19,6 +19,7 @@
 #include "core/registry.hpp"
 #include "harness/execute.hpp"
 #include "harness/manifest.hpp"
+#include "harness/outputs.hpp"
 #include "harness/runner.hpp"
 #include "harness/stage_cache.hpp"
 #include "harness/store.hpp"
@@ -183,17 +184,7 @@ TEST(Isolation, WorkersHaveCoreDumpsOff) {
 // spares most of those).
 TEST(Isolation, SameRecordsIsolatedAndInProcess) {
     TempDir dir;
-    const std::string text = R"({"name": "iso_same", "seed": 9,
-      "dataset": {"generator": "lidar_street", "params": {"scans": 4, "spacing_m": 3.0},
-                  "pairs": {"gap": 1}},
-      "stages": {
-        "jitter": [{"method": "test_slow_jitter"}],
-        "voxel": [{"method": "voxel_grid", "params": {"leaf_m": 0.4}}],
-        "detector": [{"method": "random"}, {"method": "uniform", "params": {"leaf_m": 2.0}}]
-      },
-      "sweep": {"detector.keypoints": [32, 64]},
-      "metrics": ["repeatability", "points_out", "time_s"]})";
-    const Plan plan = plan_in(dir, text);
+    const Plan plan = plan_in(dir, test::kSharedViewsManifest);
     ASSERT_EQ(plan.runs.size(), 12u);
     const std::string calls = dir.file("calls.txt");
     setenv("PCB_TEST_CALL_LOG", calls.c_str(), 1);
@@ -256,7 +247,7 @@ TEST(Isolation, StageCacheDiskTierSharesBetweenCaches) {
     EXPECT_EQ(made, 1);
     EXPECT_EQ(b.disk_hits(), 1u);
     EXPECT_EQ(b.computed(), 0u);
-    EXPECT_EQ(StageCache::encode(*y), StageCache::encode(o));
+    EXPECT_EQ(encode_stage_output(*y), encode_stage_output(o));
     EXPECT_EQ(y->seconds, 0.25);
     EXPECT_EQ(y->counts, o.counts);
     // Damaged: recomputed.

@@ -111,23 +111,9 @@ Plan plan_in(const test::TempDir& dir, const std::string& text) {
 
 using test::comparable;
 
-// 4 scans, pairs of neighbours (3 pairs; scans 1 and 2 are in two pairs each: 4 distinct
-// views in 6 view slots), the slow filter, then a voxel grid, then two detectors, swept over
-// two keypoint counts: 12 runs.
-const char* kManifest = R"({"name": "stage_cache_test", "seed": 9,
-  "dataset": {"generator": "lidar_street", "params": {"scans": 4, "spacing_m": 3.0},
-              "pairs": {"gap": 1}},
-  "stages": {
-    "jitter": [{"method": "test_slow_jitter"}],
-    "voxel": [{"method": "voxel_grid", "params": {"leaf_m": 0.4}}],
-    "detector": [{"method": "random"}, {"method": "uniform", "params": {"leaf_m": 2.0}}]
-  },
-  "sweep": {"detector.keypoints": [32, 64]},
-  "metrics": ["repeatability", "points_out"]})";
-
 TEST(StageCache, OneComputationPerViewAndTheSameRecords) {
     test::TempDir dir;
-    const Plan plan = plan_in(dir, kManifest);
+    const Plan plan = plan_in(dir, test::kSharedViewsManifest);
     ASSERT_EQ(plan.runs.size(), 12u);
     std::vector<ojson> reference;  // comparable() JSON forms
     g_slow_calls = 0;

@@ -32,6 +32,21 @@ inline std::string py(const std::string& script) { return py_prefix() + script; 
 /// (provenance, timings, time_s metrics, the worker's resident memory).
 nlohmann::ordered_json comparable(const RunRecord& r);
 
+/// 4 lidar_street scans paired with their neighbours (3 pairs; scans 1 and 2 are in two pairs
+/// each: 4 distinct views in 6 view slots), the slow counting filter test_slow_jitter
+/// (test_stage_cache.cpp), a voxel grid, two detectors swept over two keypoint counts: 12 runs
+/// whose stage outputs are shared between runs and between pairs (stage cache, worker tests).
+inline const char* kSharedViewsManifest = R"({"name": "shared_views", "seed": 9,
+  "dataset": {"generator": "lidar_street", "params": {"scans": 4, "spacing_m": 3.0},
+              "pairs": {"gap": 1}},
+  "stages": {
+    "jitter": [{"method": "test_slow_jitter"}],
+    "voxel": [{"method": "voxel_grid", "params": {"leaf_m": 0.4}}],
+    "detector": [{"method": "random"}, {"method": "uniform", "params": {"leaf_m": 2.0}}]
+  },
+  "sweep": {"detector.keypoints": [32, 64]},
+  "metrics": ["repeatability", "points_out", "time_s"]})";
+
 /// A fresh empty folder under the system temp dir, removed by the destructor.
 struct TempDir {
     std::string path;
