@@ -46,7 +46,9 @@ add_library(pcb_fuzz_manifest STATIC
   ${PCB_ROOT}/harness/manifest.cpp ${PCB_ROOT}/harness/expand.cpp
   ${PCB_ROOT}/harness/manifest_util.cpp ${PCB_ROOT}/harness/specs.cpp
   ${PCB_ROOT}/harness/identity.cpp ${PCB_ROOT}/harness/labels.cpp
-  ${PCB_ROOT}/harness/content_files.cpp ${PCB_ROOT}/core/params.cpp
+  ${PCB_ROOT}/harness/content_files.cpp ${PCB_ROOT}/harness/report_claims.cpp
+  ${PCB_ROOT}/harness/tables.cpp ${PCB_ROOT}/harness/record.cpp ${PCB_ROOT}/harness/collect.cpp
+  ${PCB_ROOT}/core/params.cpp
   ${PCB_ROOT}/core/registry.cpp ${PCB_ROOT}/core/hash.cpp ${PCB_ROOT}/core/fs.cpp
   ${PCB_ROOT}/core/types.cpp)
 target_include_directories(pcb_fuzz_manifest PUBLIC ${PCB_ROOT})

@@ -9,6 +9,9 @@
 #include "harness/collect.hpp"
 #include "harness/commands.hpp"
 #include "harness/compare.hpp"
+#include "harness/html_report.hpp"
+#include "harness/plots.hpp"
+#include "harness/report_claims.hpp"
 #include "harness/runner.hpp"
 #include "harness/store.hpp"
 #include "harness/tables.hpp"
@@ -148,24 +151,54 @@ int rescore(const RunArgs& a) {
 }
 
 int report(const std::string& dir, const std::string& formats) {
-    const Plan p = load_stored_plan(dir);
-    const auto records = plan_records(p, load_records(dir));
-    write_runs_csv((fs::path(dir) / "runs.csv").string(), p, records);
     std::vector<std::string> list;
     for (size_t start = 0; start <= formats.size();) {
         const size_t comma = std::min(formats.find(',', start), formats.size());
         if (comma > start) list.push_back(formats.substr(start, comma - start));
         start = comma + 1;
     }
+    bool html = false;
+    std::vector<std::string> table_formats;
+    for (const auto& f : list) {
+        if (f == "html")
+            html = true;
+        else if (f == "md" || f == "csv" || f == "tex")
+            table_formats.push_back(f);
+        else
+            throw Error("--format " + f + ": expected md, csv, tex or html");
+    }
+    const Plan p = load_stored_plan(dir);
+    const auto records = plan_records(p, load_records(dir));
+    write_runs_csv((fs::path(dir) / "runs.csv").string(), p, records);
     size_t missing = 0;
     for (const auto& r : records) missing += !r.ok();
     const auto tables = build_tables(p, records);
-    std::cout << write_tables(dir, tables, list);
+    std::cout << write_tables(dir, tables, table_formats);
     if (p.tables.empty())
         std::cout << "(the manifest declares no tables; runs.csv has every run)\n";
+    const auto claims = evaluate_claims(p, tables);
+    const std::string claims_md = render_claims_markdown(claims);
+    if (!p.claims.empty()) {
+        atomic_write_string((fs::path(dir) / "claims.md").string(), claims_md);
+        std::cout << "### Claims\n\n" << claims_md << "\n";
+    }
+    const auto plots = build_plots(p, records);
+    if (!plots.empty()) write_plot_data(dir, plots);
+    for (const auto& d : plots)
+        for (const auto& why : d.skipped)
+            std::cerr << "pcbench: plot point skipped: " << why << "\n";
     std::cerr << "pcbench: " << records.size() - missing << "/" << records.size()
-              << " runs ok; wrote " << (fs::path(dir) / "runs.csv").string() << " and "
-              << tables.size() << " table(s) under " << (fs::path(dir) / "tables").string() << "\n";
+              << " runs ok; wrote " << (fs::path(dir) / "runs.csv").string() << ", "
+              << tables.size() << " table(s) under " << (fs::path(dir) / "tables").string();
+    if (!p.claims.empty()) std::cerr << ", " << claims.size() << " claim(s) in claims.md";
+    if (!plots.empty())
+        std::cerr << ", " << plots.size() << " plot(s) of data under "
+                  << (fs::path(dir) / "plots").string() << " (scripts/plot.py draws them)";
+    if (html) {
+        write_html_report(dir, p, records, tables, claims, plots);
+        std::cerr << ", " << (fs::path(dir) / "report" / "index.html").string();
+    }
+    std::cerr << "\n";
     return 0;
 }
 

@@ -81,9 +81,15 @@ int main(int argc, char** argv) {
                       "threads of this process instead of worker processes");
 
     std::string dir, formats = "md,csv,tex";
-    auto* report = app.add_subcommand("report", "write runs.csv and the manifest's tables");
+    auto* report = app.add_subcommand(
+        "report",
+        "write runs.csv, the manifest's tables, claims (claims.md) and plot data (plots/); "
+        "--format html adds DIR/report/index.html");
     report->add_option("DIR", dir, "results folder of `pcbench run`")->required();
-    report->add_option("--format", formats, "comma-separated: md, csv, tex")->capture_default_str();
+    report
+        ->add_option("--format", formats,
+                     "comma-separated: md, csv, tex (table files), html (the HTML report)")
+        ->capture_default_str();
 
     std::string baseline, write_baseline;
     auto* compare =

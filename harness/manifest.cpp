@@ -9,6 +9,7 @@
 #include "harness/identity.hpp"
 #include "harness/labels.hpp"
 #include "harness/manifest_util.hpp"
+#include "harness/report_claims.hpp"
 #include "harness/specs.hpp"
 
 namespace pcb {
@@ -63,9 +64,20 @@ std::vector<Entry> read_entries(const ojson& list, const std::string& key, const
         const std::string p = single ? pointer : pointer + "/" + std::to_string(i);
         const ojson& e = list[i];
         if (key == "generator")
-            check_keys(e, {key, "label", "params", "grid", "zip", "pairs", "limits"}, file, p);
+            check_keys(e, {key, "label", "params", "grid", "zip", "pairs", "limits", "tags"}, file,
+                       p);
         else
-            check_keys(e, {key, "label", "params", "grid", "zip", "limits"}, file, p);
+            check_keys(e, {key, "label", "params", "grid", "zip", "limits", "tags"}, file, p);
+        if (e.contains("tags")) {
+            if (!e["tags"].is_object())
+                fail(file, p + "/tags",
+                     "expected an object {\"tag\": value} (axes of the reports)");
+            for (const auto& [k, v] : e["tags"].items())
+                if (k.empty() || !(v.is_string() || v.is_number() || v.is_boolean()))
+                    fail(file, p + "/tags/" + k,
+                         "expected a string (braces name the entry's parameters), number or "
+                         "boolean");
+        }
         if (e.contains("limits")) read_limits(e["limits"], file, p + "/limits");
         if (!e.contains(key) || !e[key].is_string())
             fail(file, p + "/" + key, "expected the " + key + " name (a string)");
@@ -152,6 +164,17 @@ json resolved_given(const Entry& e, const std::string& stage, const json& combo)
 
 ojson param_axes(const Params& p) { return ojson::parse(p.values().dump()); }
 
+// An entry's "tags", strings with their braces filled from the entry's resolved parameters.
+ojson entry_tags(const Entry& e, const ojson& values, const std::string& file) {
+    ojson tags = ojson::object();
+    if (!e.raw.contains("tags")) return tags;
+    for (const auto& [k, v] : e.raw["tags"].items())
+        tags[k] = v.is_string() ? ojson(fill_braces(v.get<std::string>(), values,
+                                                    file + ": " + e.pointer + "/tags/" + k))
+                                : v;
+    return tags;
+}
+
 StageConfig make_stage(const Entry& e, const std::string& stage, const json& combo,
                        const std::string& file, const PlanOrigin& origin) {
     StageConfig c;
@@ -167,6 +190,7 @@ StageConfig make_stage(const Entry& e, const std::string& stage, const json& com
     c.label = e.raw.contains("label") ? fill_braces(e.raw["label"].get<std::string>(), values,
                                                     file + ": " + e.pointer + "/label")
                                       : default_label(e.name, e.expanded);
+    c.tags = entry_tags(e, values, file);
     return c;
 }
 
@@ -229,6 +253,7 @@ std::vector<DatasetConfig> make_datasets(const Entry& e, const json& combo,
     c.label = e.raw.contains("label") ? fill_braces(e.raw["label"].get<std::string>(), values,
                                                     file + ": " + e.pointer + "/label")
                                       : default_label(e.name, e.expanded);
+    c.tags = entry_tags(e, values, file);
     const auto items = info->items(c.params);
     auto key_of = [&](const std::string& item) {
         return dataset_key(c.generator, info->version, c.params, item);
@@ -255,7 +280,8 @@ std::vector<DatasetConfig> make_datasets(const Entry& e, const json& combo,
 }
 
 void add_run(Plan& plan, const DatasetConfig& d, const std::vector<StageConfig>& stages,
-             const std::string& file, std::map<std::string, std::vector<std::string>>& seen) {
+             const std::string& file, std::map<std::string, std::vector<std::string>>& seen,
+             std::set<std::string>& tag_axes) {
     Run r;
     r.index = plan.runs.size();
     r.dataset = d;
@@ -300,6 +326,18 @@ void add_run(Plan& plan, const DatasetConfig& d, const std::vector<StageConfig>&
         const ojson stage_params = param_axes(s.params);
         for (const auto& [k, v] : stage_params.items()) r.axes[s.stage + "." + k] = v;
     }
+    // Tags: axes of the reports only (not in the run id: they do not change results).
+    auto add_tags = [&](const ojson& tags, const std::string& pointer) {
+        for (const auto& [k, v] : tags.items()) {
+            if (r.axes.contains(k) && !tag_axes.count(k))
+                fail(file, pointer + "/tags/" + k,
+                     "tag '" + k + "' has the name of an axis of the run; choose another name");
+            tag_axes.insert(k);
+            r.axes[k] = v;
+        }
+    };
+    add_tags(d.tags, d.pointer);
+    for (const auto& s : stages) add_tags(s.tags, s.pointer);
     plan.runs.push_back(std::move(r));
 }
 
@@ -375,7 +413,7 @@ PlanOrigin origin_of(const std::string& manifest_file) {
 Plan make_plan(const ojson& m, const std::string& file, const std::optional<PlanOrigin>& origin) {
     check_keys(m,
                {"name", "seed", "description", "dataset", "datasets", "stages", "sweep", "metrics",
-                "tables", "plots", "limits"},
+                "tables", "plots", "claims", "limits"},
                file, "");
     Plan plan;
     plan.file = file;
@@ -421,6 +459,7 @@ Plan make_plan(const ojson& m, const std::string& file, const std::optional<Plan
     const Sweep sweep = read_sweep(m, entries, file);
 
     std::map<std::string, std::vector<std::string>> seen;
+    std::set<std::string> tag_axes;
     for (const auto& combo : sweep.combos)
         for (const auto& de : entries["dataset"])
             for (const auto& d : make_datasets(de, combo, file)) {
@@ -433,7 +472,7 @@ Plan make_plan(const ojson& m, const std::string& file, const std::optional<Plan
                         stages.push_back(make_stage(entries[plan.stage_names[s]][pos[s]],
                                                     plan.stage_names[s], combo, file, plan.origin));
                     check_chain(stages, file);
-                    add_run(plan, d, stages, file, seen);
+                    add_run(plan, d, stages, file, seen, tag_axes);
                     size_t s = plan.stage_names.size();
                     while (s > 0 && ++pos[s - 1] == entries[plan.stage_names[s - 1]].size())
                         pos[--s] = 0;
@@ -445,6 +484,7 @@ Plan make_plan(const ojson& m, const std::string& file, const std::optional<Plan
         for (const auto& [k, v] : r.axes.items())
             if (names.insert(k).second) plan.axis_names.push_back(k);
     detail::read_report_specs(m, file, plan);
+    check_report_cells(plan);  // reference and claim cells exist, before any run
     return plan;
 }
 

@@ -14,22 +14,82 @@ namespace pcb {
 
 using ojson = nlohmann::ordered_json;
 
+/// A record filter of a table, plot or value ("where": {"success": 1, "rte_m": {"<": 2}}):
+/// `name` is an axis or a value name (a metric value, "counts.<name>", "timings_s.<name>"); a
+/// run passes when every filter of its spec holds (docs/reports.md "Filters").
+struct RecordFilter {
+    std::string name, op;  // op: == != < <= > >= in
+    ojson operand;         // a number, string or boolean; a list for "in"
+    bool on_axis = false;  // `name` is an axis (else a value)
+    std::string pointer;   // JSON pointer of the condition, for messages
+};
+
+/// One value of a table: a column group (several values side by side: RTE, RRE, Fail % ...).
+struct ValueSpec {
+    std::string value;  // a metric value name, "counts.<name>" or "timings_s.<name>"
+    std::string label;  // its header (default: the value name)
+    /// The cell: text with statistics in braces, "{mean} ± {std}", "{median}", "{n}"; the first
+    /// statistic is the cell's number (references, differences and claims use it).
+    std::string cell;
+    std::vector<std::string> stats;   // the statistics `cell` names, in order
+    std::vector<RecordFilter> where;  // besides the table's
+    int digits = 4;                   // significant digits, unless decimals >= 0
+    int decimals = -1;                // fixed decimals
+    double scale = 1.0;               // every value times this (100 for a ratio as a percent)
+};
+
+/// A number of the paper beside one cell: the cell named by its rendered keys.
+struct ReferenceCell {
+    std::string split, block, row, col, value;  // "" = the table has one (or none)
+    double number = 0;
+    std::string pointer;
+};
+
 struct TableSpec {
+    std::string id;     // claims name the table by it (default: slug of the title)
     std::string title;  // may name axes in braces: "{detector.radius_m}"
-    std::vector<std::string> rows, cols;
-    std::string value;               // a reported metric value name
-    std::string aggregate = "mean";  // mean, median, min, max, std (sample), count
-    std::optional<std::string> split;
-    int digits = 4;  // significant digits in the Markdown and LaTeX forms
+    std::vector<std::string> rows, cols, blocks;  // blocks: row blocks, one per value of them
+    std::string block_title;                      // text of a block's header, axes in braces
+    std::optional<std::string> split;             // one table per value
+    std::vector<ValueSpec> values;                // at least one
+    std::vector<RecordFilter> where;
+    std::string reference_source;  // where the reference numbers come from ("papers/002 Table 1")
+    std::vector<ReferenceCell> references;
+    std::string note;     // text under the table
+    bool legacy = false;  // written with "value"/"aggregate" (one value, the short footer)
 };
 
 struct PlotSpec {
     std::string type = "line";  // line | bar
-    std::string title, x, y;
-    std::optional<std::string> series;
+    std::string title, x, y, xlabel, ylabel;
+    std::vector<std::string> series;   // one curve (bar) per combination of their values
+    std::optional<std::string> split;  // one panel per value
     bool logx = false, logy = false;
     std::string aggregate = "mean";
-    std::string file;  // PNG name without extension
+    std::string error = "none";  // none | std: error bars of the sample std
+    double scale = 1.0;
+    std::vector<RecordFilter> where;
+    std::string file;  // image name without extension
+};
+
+/// A declarative check over the cells of a table (docs/reports.md "Claims").
+struct CellSelector {
+    std::string split, block, row, col, value;  // "" = any
+    bool any() const {
+        return split.empty() && block.empty() && row.empty() && col.empty() && value.empty();
+    }
+};
+
+struct ClaimSpec {
+    std::string id, text, source, table;
+    std::string check;               // below | above | lowest | highest | within
+    CellSelector a, b;               // b: below/above against other cells (its keys replace a's)
+    std::optional<double> than;      // below/above against a number
+    std::string among = "row";       // lowest/highest: the dimension compared over
+    std::optional<size_t> at_least;  // cells that must pass (default: all with data)
+    double tolerance = 0;            // within
+    bool relative = false;           // within: tolerance times |reference|
+    std::string pointer;
 };
 
 struct MetricSpec {
@@ -56,6 +116,7 @@ struct StageConfig {
     /// model), path as named -> SHA-256 of the content; part of the run id (identity.hpp).
     json files = json::object();
     std::optional<RunLimits> limits;  // the entry's "limits", when it has them
+    ojson tags = ojson::object();     // the entry's "tags": axes of the reports, not of the run id
 };
 
 struct DatasetConfig {
@@ -68,6 +129,7 @@ struct DatasetConfig {
     std::string key;           // identity.hpp dataset_key: names the item (or the pair of views)
     std::string key_a, key_b;  // pairs of views: the keys of the single views
     std::optional<RunLimits> limits;  // the entry's "limits", when it has them
+    ojson tags = ojson::object();     // the entry's "tags"
     bool is_view_pair() const { return !view_b.empty(); }
 };
 
@@ -106,6 +168,7 @@ struct Plan {
     std::vector<MetricSpec> metrics;
     std::vector<TableSpec> tables;
     std::vector<PlotSpec> plots;
+    std::vector<ClaimSpec> claims;
     std::vector<Run> runs;
 };
 

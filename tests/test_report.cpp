@@ -109,6 +109,12 @@ std::vector<std::vector<std::string>> parse_csv(const std::string& text) {
 
 using pcb::test::TempDir;
 
+std::vector<std::string> row_keys(const pcb::Table& t) {
+    std::vector<std::string> out;
+    for (const auto& r : t.rows) out.push_back(r.key);
+    return out;
+}
+
 class ReportTables : public ::testing::Test {
 protected:
     pcb::Plan plan = report_plan();
@@ -139,8 +145,8 @@ TEST_F(ReportTables, KeysInPlanOrderAndCellsAggregated) {
     ASSERT_EQ(tables.size(), 6u);  // the split table gives two
     const pcb::Table& t = tables[0];
     EXPECT_EQ(t.title, "Chamfer, by noise and \"method\"");
-    EXPECT_EQ(t.row_header, "dataset.noise_sigma");
-    EXPECT_EQ(t.row_names, (std::vector<std::string>{"0.0", "0.01"}));
+    EXPECT_EQ(t.spec->rows, (std::vector<std::string>{"dataset.noise_sigma"}));
+    EXPECT_EQ(row_keys(t), (std::vector<std::string>{"0.0", "0.01"}));
     EXPECT_EQ(t.col_names, (std::vector<std::string>{"identity", "random_sample"}));
     EXPECT_EQ(t.cells[0][1].values, (std::vector<double>{0.1234, 0.2345}));
     EXPECT_EQ(t.cells[0][1].run_ids, (std::vector<std::string>{id(1), id(2)}));
@@ -148,9 +154,10 @@ TEST_F(ReportTables, KeysInPlanOrderAndCellsAggregated) {
     EXPECT_EQ(t.file_stem, "chamfer_by_noise_and_method");
 
     const pcb::Table& by_filter = tables[1];  // no cols: one column named by the value
-    EXPECT_EQ(by_filter.row_names,
+    EXPECT_EQ(row_keys(by_filter),
               (std::vector<std::string>{"raw_in 100% & more", "random 0.5", "random 0.25"}));
-    EXPECT_EQ(by_filter.col_names, (std::vector<std::string>{"chamfer_l1_avg"}));
+    EXPECT_EQ(by_filter.col_names, (std::vector<std::string>{""}));
+    EXPECT_EQ(pcb::address_of(by_filter, 0, 0, 0).col, "chamfer_l1_avg");
     EXPECT_EQ(by_filter.cells[0][0].run_ids, (std::vector<std::string>{id(0), id(3)}));
 
     const pcb::Table& hd = tables[2];  // missing metric (run 1) and failed run (4): no values
@@ -168,7 +175,7 @@ TEST_F(ReportTables, SplitMakesOneTablePerValue) {
     EXPECT_EQ(b.split_value, "0.01");
     EXPECT_EQ(a.file_stem, "points_kept_at_0_0");
     EXPECT_EQ(b.file_stem, "points_kept_at_0_01");
-    EXPECT_EQ(a.row_names.size(), 3u);
+    EXPECT_EQ(a.rows.size(), 3u);
     EXPECT_EQ(a.cells[1][0].run_ids, (std::vector<std::string>{id(1)}));
     EXPECT_EQ(b.cells[1][0].run_ids.size(), 0u);
     EXPECT_NE(pcb::render_markdown(a).find("| random 0.25 | 12 |"), std::string::npos);
@@ -176,15 +183,15 @@ TEST_F(ReportTables, SplitMakesOneTablePerValue) {
     EXPECT_NE(pcb::render_markdown(b).find("| random 0.25 | 13 |"), std::string::npos);
 }
 
-TEST_F(ReportTables, TwoRowAxesJoined) {
+TEST_F(ReportTables, TwoRowAxesTwoHeaderColumns) {
     const pcb::Table& t = tables[5];
-    EXPECT_EQ(t.row_header, "dataset.noise_sigma / filter.method");
-    EXPECT_EQ(t.row_names, (std::vector<std::string>{"0.0 / identity", "0.0 / random_sample",
+    EXPECT_EQ(row_keys(t), (std::vector<std::string>{"0.0 / identity", "0.0 / random_sample",
                                                      "0.01 / identity", "0.01 / random_sample"}));
+    EXPECT_EQ(t.rows[1].keys, (std::vector<std::string>{"0.0", "random_sample"}));
     EXPECT_EQ(pcb::render_markdown(t),
-              "### Runs\n\n| dataset.noise_sigma / filter.method | points_out |\n|---|---:|\n"
-              "| 0.0 / identity | 1 |\n| 0.0 / random_sample | 2 |\n| 0.01 / identity | 1 |\n"
-              "| 0.01 / random_sample | 1 |\n\n_points_out, count over runs; — = no successful "
+              "### Runs\n\n| dataset.noise_sigma | filter.method | points_out |\n|---|---|---:|\n"
+              "| 0.0 | identity | 1 |\n| 0.0 | random_sample | 2 |\n| 0.01 | identity | 1 |\n"
+              "| 0.01 | random_sample | 1 |\n\n_points_out, count over runs; — = no successful "
               "run_\n");
 }
 
@@ -203,7 +210,8 @@ TEST_F(ReportTables, MarkdownExact) {
     EXPECT_NE(pcb::render_markdown(tables[2]).find("| random 0.5 | — | — |\n"), std::string::npos);
     // count over an empty cell is an empty cell too.
     pcb::TableSpec count_spec = *tables[2].spec;
-    count_spec.aggregate = "count";
+    count_spec.values[0].cell = "{n}";
+    count_spec.values[0].stats = {"n"};
     pcb::Table counted = tables[2];
     counted.spec = &count_spec;
     const std::string cmd = pcb::render_markdown(counted);
@@ -215,8 +223,10 @@ TEST_F(ReportTables, MarkdownExact) {
 TEST_F(ReportTables, CsvOneLinePerCell) {
     const auto rows = parse_csv(pcb::render_csv(tables[0]));
     ASSERT_EQ(rows.size(), 5u);
-    EXPECT_EQ(rows[0], (std::vector<std::string>{"table", "split", "row", "col", "value_name",
-                                                 "aggregate", "value", "count", "run_ids"}));
+    EXPECT_EQ(rows[0],
+              (std::vector<std::string>{"table", "split", "block", "row:dataset.noise_sigma",
+                                        "col:filter.method", "value", "value_name", "statistic",
+                                        "number", "n", "reference", "difference", "run_ids"}));
     struct Expect {
         std::string row, col;
         double value;
@@ -228,23 +238,27 @@ TEST_F(ReportTables, CsvOneLinePerCell) {
                              {"0.01", "random_sample", 1.0 / 3.0, {5}}};
     for (size_t i = 0; i < 4; ++i) {
         const auto& f = rows[i + 1];
-        ASSERT_EQ(f.size(), 9u);
+        ASSERT_EQ(f.size(), 13u);
         EXPECT_EQ(f[0], "Chamfer, by noise and \"method\"");
         EXPECT_EQ(f[1], "");
-        EXPECT_EQ(f[2], expect[i].row);
-        EXPECT_EQ(f[3], expect[i].col);
-        EXPECT_EQ(f[4], "chamfer_l1_avg");
-        EXPECT_EQ(f[5], "mean");
-        EXPECT_EQ(std::stod(f[6]), expect[i].value) << f[6];
-        EXPECT_EQ(f[7], std::to_string(expect[i].runs.size()));
+        EXPECT_EQ(f[2], "");
+        EXPECT_EQ(f[3], expect[i].row);
+        EXPECT_EQ(f[4], expect[i].col);
+        EXPECT_EQ(f[5], "chamfer_l1_avg");
+        EXPECT_EQ(f[6], "chamfer_l1_avg");
+        EXPECT_EQ(f[7], "mean");
+        EXPECT_EQ(std::stod(f[8]), expect[i].value) << f[8];
+        EXPECT_EQ(f[9], std::to_string(expect[i].runs.size()));
+        EXPECT_EQ(f[10], "");
         std::string ids;
         for (size_t r : expect[i].runs) ids += (ids.empty() ? "" : ";") + id(r);
-        EXPECT_EQ(f[8], ids);
+        EXPECT_EQ(f[12], ids);
     }
     const auto hd = parse_csv(pcb::render_csv(tables[2]));
     ASSERT_EQ(hd.size(), 7u);
-    EXPECT_EQ(hd[3], (std::vector<std::string>{"Hausdorff", "", "random 0.5", "0.0", "hausdorff",
-                                               "mean", "—", "0", ""}));
+    EXPECT_EQ(hd[3],
+              (std::vector<std::string>{"Hausdorff", "", "", "random 0.5", "0.0", "hausdorff",
+                                        "hausdorff", "mean", "", "0", "", "", ""}));
     const auto split = parse_csv(pcb::render_csv(tables[4]));
     EXPECT_EQ(split[1][1], "0.01");
 }
@@ -379,8 +393,8 @@ TEST(ReportSplitDeathTest, AxisMissingFromSomeRunsGivesAnEmptySplitValue) {
         {
             const auto t = pcb::build_tables(plan, records);
             const bool ok = t.size() == 3 && t[0].split_value == "" && t[1].split_value == "0.5" &&
-                            t[2].split_value == "0.25" &&
-                            t[0].row_names == std::vector<std::string>{"raw"};
+                            t[2].split_value == "0.25" && t[0].rows.size() == 1 &&
+                            t[0].rows[0].key == "raw";
             std::exit(ok ? 0 : 1);
         },
         ::testing::ExitedWithCode(0), "");

@@ -40,7 +40,7 @@ TEST(ReportPooled, CellPoolsTheRunsStatistics) {
     }
     const auto tables = build_tables(plan, records);
     ASSERT_EQ(tables.size(), 1u);
-    const double pooled = cell_value(tables[0].cells[0][0], plan.tables[0]);
+    const double pooled = cell_number(tables[0].cells[0][0], plan.tables[0].values[0]);
     EXPECT_DOUBLE_EQ(pooled, 0.5 * (16.0 / 40.0 + 13.0 / 50.0));
     // ... which is not the mean of the per-run values.
     const double per_run_mean = 0.5 * (0.5 * (0.1 + 0.3) + 0.5 * (0.5 + 0.1));
