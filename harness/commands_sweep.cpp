@@ -183,7 +183,8 @@ int report(const std::string& dir, const std::string& formats) {
         std::cout << "### Claims\n\n" << claims_md << "\n";
     }
     const auto plots = build_plots(p, records);
-    if (!plots.empty()) write_plot_data(dir, plots);
+    write_plot_data(dir,
+                    plots);  // index.json even when empty: scripts/plot.py then has nothing to do
     for (const auto& d : plots)
         for (const auto& why : d.skipped)
             std::cerr << "pcbench: plot point skipped: " << why << "\n";

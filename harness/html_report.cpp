@@ -92,6 +92,15 @@ std::string number_text(double v) {
     return format_number(v);
 }
 
+// The runs table's numbers: 6 significant digits (the run's page and runs.csv hold every digit),
+// which keeps the index of a few thousand runs to a few MB.
+std::string short_number_text(double v) {
+    if (!std::isfinite(v)) return number_text(v);
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.6g", v);
+    return buf;
+}
+
 std::string axis_text(const ojson& v) {
     if (v.is_null()) return "";
     if (v.is_string()) return v.get<std::string>();
@@ -226,7 +235,7 @@ std::string claims_section(const std::vector<ClaimResult>& claims) {
 std::string tables_section(const std::vector<Table>& tables) {
     std::string s = "<section id=\"tables\">\n<h2>Tables</h2>\n";
     if (tables.empty()) s += "<p>no tables declared</p>\n";
-    for (const auto& t : tables) s += "<h3>" + esc(t.title) + "</h3>\n" + render_html(t);
+    for (const auto& t : tables) s += "<div class=\"table-wrap\">\n" + render_html(t) + "</div>\n";
     return s + "</section>\n";
 }
 
@@ -363,7 +372,7 @@ std::string runs_section(const Plan& plan, const std::vector<RunRecord>& records
         for (const auto& m : metrics) {
             const auto v = r.metrics.get(m);
             if (v)
-                s << "<td class=\"num\">" << esc(number_text(*v)) << "</td>";
+                s << "<td class=\"num\">" << esc(short_number_text(*v)) << "</td>";
             else
                 s << "<td></td>";
         }

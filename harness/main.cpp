@@ -6,6 +6,7 @@
 
 #include "core/error.hpp"
 #include "harness/commands.hpp"
+#include "harness/html_report.hpp"
 #include "harness/worker.hpp"
 
 int main(int argc, char** argv) {
@@ -91,6 +92,12 @@ int main(int argc, char** argv) {
                      "comma-separated: md, csv, tex (table files), html (the HTML report)")
         ->capture_default_str();
 
+    std::string reports_dir;
+    auto* report_index = app.add_subcommand(
+        "report-index", "write REPORTS/index.html: a link to each REPORTS/NAME/index.html");
+    report_index->add_option("REPORTS", reports_dir, "folder of reports (e.g. reports)")
+        ->required();
+
     std::string baseline, write_baseline;
     auto* compare =
         app.add_subcommand("compare", "check metrics against a baseline (exit 1 on regression)");
@@ -170,6 +177,11 @@ int main(int argc, char** argv) {
         if (*run) return pcb::cli::run(run_args);
         if (*rescore) return pcb::cli::rescore(rescore_args);
         if (*report) return pcb::cli::report(dir, formats);
+        if (*report_index) {
+            pcb::write_reports_index(reports_dir);
+            std::cout << "wrote " << reports_dir << "/index.html\n";
+            return 0;
+        }
         if (*compare) {
             if (baseline.empty() && write_baseline.empty())
                 throw pcb::Error(

@@ -491,8 +491,42 @@ Plan make_plan(const ojson& m, const std::string& file, const std::optional<Plan
 Plan load_plan(const std::string& path, const std::optional<PlanOrigin>& origin) {
     const std::string text = read_file(path);
     ojson m;
+    // A key given twice in one object would silently keep the last value (a second "tables"
+    // hides the first): an error, named by the object's JSON pointer.
+    struct Frame {
+        std::set<std::string> keys;
+        std::string pointer, key;  // key: the last key read (names a nested object)
+        bool array = false;
+        size_t index = 0;
+    };
+    std::vector<Frame> stack;
+    std::string duplicate;
+    auto child_pointer = [&]() -> std::string {
+        if (stack.empty()) return "";
+        const Frame& f = stack.back();
+        return f.pointer + "/" + (f.array ? std::to_string(f.index) : detail::pointer_token(f.key));
+    };
+    const ojson::parser_callback_t check_keys_once = [&](int, ojson::parse_event_t event,
+                                                         ojson& parsed) {
+        using E = ojson::parse_event_t;
+        if (event == E::object_start || event == E::array_start) {
+            stack.push_back({{}, child_pointer(), "", event == E::array_start, 0});
+        } else if (event == E::key) {
+            Frame& f = stack.back();
+            f.key = parsed.get<std::string>();
+            if (!f.keys.insert(f.key).second && duplicate.empty())
+                duplicate = (f.pointer.empty() ? std::string("the top level") : f.pointer) +
+                            ": key \"" + f.key + "\" appears twice; merge the two";
+        } else if (event == E::object_end || event == E::array_end) {
+            stack.pop_back();
+            if (!stack.empty() && stack.back().array) ++stack.back().index;
+        } else if (event == E::value && !stack.empty() && stack.back().array) {
+            ++stack.back().index;
+        }
+        return true;
+    };
     try {
-        m = ojson::parse(text);
+        m = ojson::parse(text, check_keys_once);
     } catch (const ojson::parse_error& e) {
         size_t line = 1, col = 1;
         for (size_t i = 0; i + 1 < e.byte && i < text.size(); ++i)
@@ -502,6 +536,7 @@ Plan load_plan(const std::string& path, const std::optional<PlanOrigin>& origin)
     } catch (const ojson::exception& e) {  // e.g. a number beyond double's range (fuzz_manifest)
         throw ManifestError(path + ": invalid JSON (" + e.what() + ")");
     }
+    if (!duplicate.empty()) throw ManifestError(path + ": " + duplicate);
     return make_plan(m, path, origin);
 }
 

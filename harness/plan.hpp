@@ -56,6 +56,7 @@ struct TableSpec {
     std::string reference_source;  // where the reference numbers come from ("papers/002 Table 1")
     std::vector<ReferenceCell> references;
     std::string note;     // text under the table
+    std::string file;     // file stem (default: slug of the title); a split adds "_" + its slug
     bool legacy = false;  // written with "value"/"aggregate" (one value, the short footer)
 };
 

@@ -203,7 +203,10 @@ namespace {
 std::string num(double v) {
     if (!std::isfinite(v)) return "—";
     char buf[32];
-    std::snprintf(buf, sizeof buf, "%.4g", v);
+    if (std::floor(v) == v && std::fabs(v) < 1e15)
+        std::snprintf(buf, sizeof buf, "%.0f", v);
+    else
+        std::snprintf(buf, sizeof buf, "%.4g", v);
     return buf;
 }
 

@@ -231,7 +231,7 @@ TableSpec read_table(const Plan& plan, const ojson& t, const std::string& file,
     check_keys(
         t,
         {"id", "title", "rows", "cols", "blocks", "block_title", "value", "values", "aggregate",
-         "cell", "where", "split", "digits", "decimals", "scale", "reference", "note"},
+         "cell", "where", "split", "digits", "decimals", "scale", "reference", "note", "file"},
         file, p);
     TableSpec s;
     s.title = get_string(t, "title", file, p, true);
@@ -293,6 +293,9 @@ TableSpec read_table(const Plan& plan, const ojson& t, const std::string& file,
         check_axis(plan, *s.split, file, p + "/split");
     }
     s.note = get_string(t, "note", file, p, false);
+    s.file = get_string(t, "file", file, p, false);
+    if (t.contains("file") && (s.file.empty() || slug(s.file) != s.file))
+        fail(file, p + "/file", "expected a file stem of lowercase letters, digits and '_'");
     if (t.contains("reference")) {
         const ojson& r = t["reference"];
         const std::string rp = p + "/reference";

@@ -267,7 +267,10 @@ std::vector<Table> build_tables(const Plan& plan, const std::vector<RunRecord>& 
                            std::vector<TableCell>(t.col_names.size() * spec.values.size()));
             t.title = fill_braces(spec.title, P.title_values,
                                   plan.file + ": table \"" + spec.title + "\"");
-            t.file_stem = detail::slug(spec.split ? t.title : spec.title);
+            t.file_stem =
+                !spec.file.empty()
+                    ? (spec.split ? spec.file + "_" + detail::slug(t.split_value) : spec.file)
+                    : detail::slug(spec.split ? t.title : spec.title);
             out.push_back(std::move(t));
         }
         // Cells: each ok run that passes the filters, into its split's table.

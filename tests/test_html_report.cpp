@@ -128,7 +128,7 @@ TEST_F(HtmlReport, IndexHoldsEverySectionAndNoUrl) {
     EXPECT_NE(html.find(">1 failed</span>"), std::string::npos);
 
     // Tables: the title and every cell's text, escaped; the failed run's cell is empty.
-    EXPECT_NE(html.find("<h3>Chamfer &amp; friends</h3>"), std::string::npos);
+    EXPECT_NE(html.find("<caption>Chamfer &amp; friends</caption>"), std::string::npos);
     EXPECT_NE(html.find("data-table=\"chamfer\""), std::string::npos);
     const pcb::Table& t = r.tables[0];
     ASSERT_EQ(t.rows.size(), 2u);

@@ -8,9 +8,11 @@
 #include <cmath>
 
 #include "core/error.hpp"
+#include "core/fs.hpp"
 #include "harness/manifest.hpp"
 #include "harness/report_claims.hpp"
 #include "harness/tables.hpp"
+#include "test_util.hpp"
 
 namespace {
 
@@ -40,7 +42,7 @@ const char* kManifest = R"JSON({
      "reference": {"source": "paper T1", "cells": [
        {"block": "random", "row": "random 0.25", "col": "0.01", "value": "CD", "ref": 5.5},
        {"row": "raw", "cols": {"0.0": 0.25}, "value": "HD"}]}},
-    {"id": "random_only", "title": "Random only", "rows": "r", "value": "chamfer_l1_avg",
+    {"id": "random_only", "file": "only_random", "title": "Random only", "rows": "r", "value": "chamfer_l1_avg",
      "where": {"family": "random", "r": {"in": ["0.25", 0.5]}}, "cell": "{mean}"}
   ],
   "claims": [
@@ -165,6 +167,8 @@ TEST_F(Layouts, TagsBlocksMultiLevelHeadersAndReferences) {
 TEST_F(Layouts, AxisFiltersShapeTheLayout) {
     const pcb::Table& t = tables[2];  // family = random, r in {0.25, 0.5}: raw is not a row
     ASSERT_EQ(t.rows.size(), 2u);
+    EXPECT_EQ(t.file_stem, "only_random");  // its "file"; the others the slug of their title
+    EXPECT_EQ(tables[1].file_stem, "blocks");
     EXPECT_EQ(t.rows[0].key, "0.5");
     EXPECT_EQ(t.rows[1].key, "0.25");
     EXPECT_EQ(pcb::cell_number(t.cells[0][0], plan.tables[2].values[0]), 2.0);  // run 4 failed
@@ -276,6 +280,7 @@ TEST(LayoutSpecs, BadSpecsNameTheirPointer) {
     expect_fails_at("/stages/filter/0/tags", ojson::parse(R"({"t": [1]})"),
                     "/stages/filter/0/tags/t", "expected a string");
     expect_fails_at("/stages/filter/1/tags/r", "{radius}", "/stages/filter/1/tags/r", "radius");
+    expect_fails_at("/tables/2/file", "Only random", "/tables/2/file", "file stem");
     expect_fails_at("/tables/2/id", "groups", "/tables/2/id", "a second table with id 'groups'");
     {  // without an "id", a title whose slug is taken gets "_2"
         ojson m = ojson::parse(kManifest);
@@ -288,6 +293,41 @@ TEST(LayoutSpecs, BadSpecsNameTheirPointer) {
                     "/plots/0/error", "\"std\"");
     expect_fails_at("/plots", ojson::parse(R"([{"x": "filter", "y": "hausdorff", "split": "s"}])"),
                     "/plots/0/split", "'s'");
+}
+
+}  // namespace
+
+namespace {
+
+// A key given twice (a second "tables" would silently replace the first) is an error naming the
+// object's JSON pointer.
+TEST(LayoutSpecs, DuplicateKeysAreAnError) {
+    pcb::test::TempDir dir;
+    const std::string path = dir.file("m.json");
+    auto message = [&](const std::string& text) -> std::string {
+        pcb::atomic_write_string(path, text);
+        try {
+            pcb::load_plan(path);
+        } catch (const pcb::ManifestError& e) {
+            return e.what();
+        }
+        return "(no error)";
+    };
+    const std::string base = kManifest;
+    std::string twice = base;
+    twice.insert(twice.rfind('}'), R"(, "tables": [])");
+    EXPECT_EQ(message(twice),
+              path + ": the top level: key \"tables\" appears twice; merge the two");
+    std::string nested = base;
+    const std::string raw = R"("label": "raw",)";
+    nested.insert(nested.find(raw), R"("label": "r0", )");
+    EXPECT_EQ(message(nested),
+              path + ": /stages/filter/0: key \"label\" appears twice; merge the two");
+    std::string in_list = base;
+    const std::string claim = R"("id": "above",)";
+    in_list.insert(in_list.find(claim), R"("check": "above", )");
+    EXPECT_EQ(message(in_list), path + ": /claims/1: key \"check\" appears twice; merge the two");
+    EXPECT_NO_THROW(pcb::load_plan((pcb::atomic_write_string(path, base), path)));
 }
 
 }  // namespace

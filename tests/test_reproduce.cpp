@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "core/fs.hpp"
+#include "harness/plan.hpp"
 #include "test_util.hpp"
 
 namespace pcb {
@@ -68,6 +69,64 @@ TEST(Reproduce, QuickstartReportIsReproducedByteForByte) {
     ASSERT_FALSE(made.empty());
     for (const auto& f : made)
         EXPECT_EQ(read_file(out + "/tables/" + f), read_file(committed + "/tables/" + f)) << f;
+    EXPECT_EQ(read_file(out + "/claims.md"), read_file(committed + "/claims.md"));
+    // Plot data: every plot but the timing ones (their y is a wall-clock value).
+    EXPECT_EQ(read_file(out + "/plots/index.json"), read_file(committed + "/plots/index.json"));
+    const ojson index = ojson::parse(read_file(out + "/plots/index.json"));
+    size_t compared = 0;
+    for (const auto& p : index["plots"]) {
+        if (p["file"] == "filter_time") continue;  // y = time_s.filter
+        const std::string f = "/plots/" + p["data"].get<std::string>();
+        EXPECT_EQ(read_file(out + f), read_file(committed + f)) << f;
+        ++compared;
+    }
+    EXPECT_GE(compared, 1u);
+}
+
+// Every committed report comes from its manifest alone (scripts/reproduce): no per-report
+// script; the claim list of its README is the claims.md that pcbench report wrote; the HTML
+// report is there, self-contained (no http(s) address: its CSP and the chromium test in
+// test_html_report.cpp check what it loads), with the screenshot scripts/reproduce took of it;
+// reports/index.html links each.
+TEST(Reproduce, CommittedReportsComeFromTheirManifests) {
+    const std::string root = PCB_SOURCE_DIR;
+    const std::string index = read_file(root + "/reports/index.html");
+    size_t reports = 0;
+    for (const auto& e : fs::directory_iterator(root + "/experiments")) {
+        if (e.path().extension() != ".json") continue;
+        const std::string name = e.path().stem().string();
+        const std::string dir = root + "/reports/" + name;
+        if (!fs::exists(dir)) continue;
+        SCOPED_TRACE(name);
+        ++reports;
+        for (const auto& f : fs::recursive_directory_iterator(dir)) {
+            const std::string ext = f.path().extension().string();
+            EXPECT_TRUE(ext != ".py" && ext != ".sh") << f.path() << ": a per-report script";
+        }
+        const std::string html = read_file(dir + "/index.html");
+        EXPECT_LT(html.size(), 6u << 20) << "index.html over 6 MB";
+        EXPECT_EQ(html.find("http://"), std::string::npos);
+        EXPECT_EQ(html.find("https://"), std::string::npos);
+        EXPECT_NE(html.find("<section id=\"claims\""), std::string::npos);
+        const std::string png = read_file(dir + "/screenshot.png");
+        ASSERT_GT(png.size(), 24u);
+        EXPECT_EQ(png.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
+        // IHDR width: bytes 16..19, big-endian; scripts/screenshot takes 1280 px.
+        const auto b = [&](size_t i) {
+            return static_cast<unsigned>(static_cast<unsigned char>(png[i]));
+        };
+        EXPECT_EQ((b(16) << 24) | (b(17) << 16) | (b(18) << 8) | b(19), 1280u);
+        EXPECT_GT(png.size(), 20000u) << "a blank screenshot?";
+        EXPECT_NE(index.find("href=\"" + name + "/index.html\""), std::string::npos);
+        const ojson m = ojson::parse(read_file(e.path().string()));
+        if (!m.contains("claims")) continue;
+        const std::string claims = read_file(dir + "/claims.md");
+        const std::string readme = read_file(dir + "/README.md");
+        EXPECT_NE(readme.find("<!-- claims:begin -->\n" + claims + "<!-- claims:end -->\n"),
+                  std::string::npos)
+            << "README.md's claim list is not claims.md: run scripts/reproduce " << name;
+    }
+    EXPECT_GE(reports, 9u);
 }
 
 }  // namespace
