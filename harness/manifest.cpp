@@ -74,7 +74,7 @@ std::vector<Entry> read_entries(const ojson& list, const std::string& key, const
                      "expected an object {\"tag\": value} (axes of the reports)");
             for (const auto& [k, v] : e["tags"].items())
                 if (k.empty() || !(v.is_string() || v.is_number() || v.is_boolean()))
-                    fail(file, p + "/tags/" + k,
+                    fail(file, p + "/tags/" + detail::pointer_token(k),
                          "expected a string (braces name the entry's parameters), number or "
                          "boolean");
         }
@@ -168,10 +168,23 @@ ojson param_axes(const Params& p) { return ojson::parse(p.values().dump()); }
 ojson entry_tags(const Entry& e, const ojson& values, const std::string& file) {
     ojson tags = ojson::object();
     if (!e.raw.contains("tags")) return tags;
-    for (const auto& [k, v] : e.raw["tags"].items())
-        tags[k] = v.is_string() ? ojson(fill_braces(v.get<std::string>(), values,
-                                                    file + ": " + e.pointer + "/tags/" + k))
-                                : v;
+    for (const auto& [k, v] : e.raw["tags"].items()) {
+        const std::string where = file + ": " + e.pointer + "/tags/" + detail::pointer_token(k);
+        if (!v.is_string()) {
+            tags[k] = v;
+            continue;
+        }
+        const std::string text = v.get<std::string>();
+        // Exactly one "{param}": the parameter's own value (a number stays a number, so that
+        // "where" can compare it); else the filled text.
+        if (text.size() > 2 && text.front() == '{' && text.back() == '}' &&
+            text.find('{', 1) == std::string::npos) {
+            fill_braces(text, values, where);  // names a parameter of the entry
+            tags[k] = values[text.substr(1, text.size() - 2)];
+        } else {
+            tags[k] = fill_braces(text, values, where);
+        }
+    }
     return tags;
 }
 
@@ -281,7 +294,7 @@ std::vector<DatasetConfig> make_datasets(const Entry& e, const json& combo,
 
 void add_run(Plan& plan, const DatasetConfig& d, const std::vector<StageConfig>& stages,
              const std::string& file, std::map<std::string, std::vector<std::string>>& seen,
-             std::set<std::string>& tag_axes) {
+             std::map<std::string, std::string>& tag_axes) {
     Run r;
     r.index = plan.runs.size();
     r.dataset = d;
@@ -327,12 +340,16 @@ void add_run(Plan& plan, const DatasetConfig& d, const std::vector<StageConfig>&
         for (const auto& [k, v] : stage_params.items()) r.axes[s.stage + "." + k] = v;
     }
     // Tags: axes of the reports only (not in the run id: they do not change results).
+    std::set<std::string> own_tags;
     auto add_tags = [&](const ojson& tags, const std::string& pointer) {
         for (const auto& [k, v] : tags.items()) {
-            if (r.axes.contains(k) && !tag_axes.count(k))
-                fail(file, pointer + "/tags/" + k,
+            const std::string at = pointer + "/tags/" + detail::pointer_token(k);
+            if (r.axes.contains(k) && !own_tags.count(k))
+                fail(file, at,
                      "tag '" + k + "' has the name of an axis of the run; choose another name");
-            tag_axes.insert(k);
+            if (!own_tags.insert(k).second)
+                fail(file, at, "tag '" + k + "' is set by two entries of the same run");
+            tag_axes.emplace(k, at);
             r.axes[k] = v;
         }
     };
@@ -459,7 +476,7 @@ Plan make_plan(const ojson& m, const std::string& file, const std::optional<Plan
     const Sweep sweep = read_sweep(m, entries, file);
 
     std::map<std::string, std::vector<std::string>> seen;
-    std::set<std::string> tag_axes;
+    std::map<std::string, std::string> tag_axes;  // tag -> the pointer of an entry setting it
     for (const auto& combo : sweep.combos)
         for (const auto& de : entries["dataset"])
             for (const auto& d : make_datasets(de, combo, file)) {
@@ -483,6 +500,18 @@ Plan make_plan(const ojson& m, const std::string& file, const std::optional<Plan
     for (const auto& r : plan.runs)
         for (const auto& [k, v] : r.axes.items())
             if (names.insert(k).second) plan.axis_names.push_back(k);
+    // A tag may not be another run's axis either (a tag "detector.radius_m" on one detector
+    // would pass for another detector's parameter).
+    for (const auto& r : plan.runs) {
+        std::set<std::string> tags_of_run;
+        for (const auto& s : r.stages)
+            for (const auto& [k, v] : s.tags.items()) tags_of_run.insert(k);
+        for (const auto& [k, v] : r.dataset.tags.items()) tags_of_run.insert(k);
+        for (const auto& [k, v] : r.axes.items())
+            if (!tags_of_run.count(k) && tag_axes.count(k))
+                fail(file, tag_axes[k],
+                     "tag '" + k + "' has the name of an axis of other runs; choose another name");
+    }
     detail::read_report_specs(m, file, plan);
     check_report_cells(plan);  // reference and claim cells exist, before any run
     return plan;

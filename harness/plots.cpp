@@ -14,29 +14,6 @@
 
 namespace pcb {
 
-namespace {
-
-std::string axis_text(const ojson& axes, const std::string& name) {
-    auto it = axes.find(name);
-    return it == axes.end() || it->is_null() ? std::string() : format_value(*it);
-}
-
-bool as_number(const std::string& s, double& out) {
-    if (s.empty()) return false;
-    char* end = nullptr;
-    out = std::strtod(s.c_str(), &end);
-    return !*end && std::isfinite(out);
-}
-
-size_t index_of(std::vector<std::string>& list, const std::string& key) {
-    auto it = std::find(list.begin(), list.end(), key);
-    if (it != list.end()) return static_cast<size_t>(it - list.begin());
-    list.push_back(key);
-    return list.size() - 1;
-}
-
-}  // namespace
-
 std::vector<PlotData> build_plots(const Plan& plan, const std::vector<RunRecord>& records) {
     std::vector<PlotData> out;
     for (const auto& spec : plan.plots) {
@@ -61,7 +38,7 @@ std::vector<PlotData> build_plots(const Plan& plan, const std::vector<RunRecord>
         d.numeric_x = !xs.empty();
         std::vector<double> xnum(xs.size());
         for (size_t i = 0; i < xs.size(); ++i)
-            d.numeric_x = d.numeric_x && as_number(xs[i], xnum[i]);
+            d.numeric_x = d.numeric_x && text_number(xs[i], xnum[i]);
         std::vector<size_t> order(xs.size());
         for (size_t i = 0; i < order.size(); ++i) order[i] = i;
         if (d.numeric_x)

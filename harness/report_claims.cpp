@@ -12,19 +12,25 @@ namespace pcb {
 
 namespace {
 
-bool matches(const CellSelector& s, const CellAddress& a) {
-    return (s.split.empty() || s.split == a.split) && (s.block.empty() || s.block == a.block) &&
-           (s.row.empty() || s.row == a.row) && (s.col.empty() || s.col == a.col) &&
-           (s.value.empty() || s.value == a.value);
-}
-
-CellAddress replaced(CellAddress a, const CellSelector& b) {
+// a's keys with b's put in. In a table without column axes a cell's col is its value label, so
+// naming either names both.
+CellAddress replaced(CellAddress a, const CellSelector& b, bool no_cols) {
     if (!b.split.empty()) a.split = b.split;
     if (!b.block.empty()) a.block = b.block;
     if (!b.row.empty()) a.row = b.row;
     if (!b.col.empty()) a.col = b.col;
     if (!b.value.empty()) a.value = b.value;
+    if (no_cols) {
+        if (!b.value.empty()) a.col = a.value;
+        if (!b.col.empty()) a.value = a.col;
+    }
     return a;
+}
+
+bool table_has_no_cols(const Plan& plan, const std::string& id) {
+    for (const auto& t : plan.tables)
+        if (t.id == id) return t.cols.empty();
+    return false;
 }
 
 bool same(const CellAddress& x, const CellAddress& y) {
@@ -36,6 +42,7 @@ struct Cell {
     CellAddress at;
     double number;
     std::optional<double> reference;
+    const ValueSpec* value;
 };
 
 std::vector<Cell> cells_of(const std::vector<Table>& tables, const std::string& id) {
@@ -46,8 +53,8 @@ std::vector<Cell> cells_of(const std::vector<Table>& tables, const std::string& 
             for (size_t g = 0; g < t.col_names.size(); ++g)
                 for (size_t v = 0; v < t.value_count(); ++v) {
                     const TableCell& c = t.cells[r][g * t.value_count() + v];
-                    out.push_back(
-                        {address_of(t, r, g, v), cell_number(c, t.spec->values[v]), c.reference});
+                    out.push_back({address_of(t, r, g, v), cell_number(c, t.spec->values[v]),
+                                   c.reference, &t.spec->values[v]});
                 }
     }
     return out;
@@ -94,13 +101,31 @@ void check_report_cells(const Plan& plan) {
     for (const auto& spec : plan.tables) {
         if (spec.references.empty()) continue;
         const auto cells = cells_of(tables, spec.id);
+        std::vector<std::string> referenced(cells.size());  // the pointer of each cell's reference
         for (const auto& ref : spec.references) {
             CellSelector s{ref.split, ref.block, ref.row, ref.col, ref.value};
             const std::string msg = unknown_key(s, cells);
             if (!msg.empty()) detail::fail(plan.file, ref.pointer, msg);
-            if (std::none_of(cells.begin(), cells.end(),
-                             [&](const Cell& c) { return matches(s, c.at); }))
+            size_t named = 0;
+            for (size_t i = 0; i < cells.size(); ++i) {
+                if (!matches(s, cells[i].at)) continue;
+                ++named;
+                if (!referenced[i].empty())
+                    detail::fail(plan.file, ref.pointer,
+                                 "names a cell that " + referenced[i] + " already gives a number");
+                referenced[i] = ref.pointer;
+            }
+            if (named == 0)
                 detail::fail(plan.file, ref.pointer, "names no cell of table '" + spec.id + "'");
+            // A split table has one such cell per split: count the cells of one split.
+            std::set<std::string> splits;
+            for (size_t i = 0; i < cells.size(); ++i)
+                if (matches(s, cells[i].at)) splits.insert(cells[i].at.split);
+            if (named > splits.size())
+                detail::fail(plan.file, ref.pointer,
+                             "names " + std::to_string(named) +
+                                 " cells; give every key the table has more than one of "
+                                 "(\"block\", \"col\", \"value\", ...)");
         }
     }
     for (const auto& c : plan.claims) {
@@ -109,9 +134,30 @@ void check_report_cells(const Plan& plan) {
             const std::string msg = unknown_key(*sel, cells);
             if (!msg.empty()) detail::fail(plan.file, c.pointer + key, msg);
         }
-        if (std::none_of(cells.begin(), cells.end(),
-                         [&](const Cell& x) { return matches(c.a, x.at); }))
+        const bool no_cols = table_has_no_cols(plan, c.table);
+        size_t named = 0, partnered = 0;
+        for (const auto& x : cells) {
+            if (!matches(c.a, x.at)) continue;
+            ++named;
+            if (c.b.any()) continue;
+            const CellAddress want = replaced(x.at, c.b, no_cols);
+            partnered +=
+                !same(want, x.at) && std::any_of(cells.begin(), cells.end(),
+                                                 [&](const Cell& y) { return same(y.at, want); });
+        }
+        if (named == 0)
             detail::fail(plan.file, c.pointer + "/a", "names no cell of table '" + c.table + "'");
+        if (!c.b.any() && partnered == 0)
+            detail::fail(
+                plan.file, c.pointer + "/b",
+                "gives no cell to compare with: no cell of a has a partner with these keys");
+        if (c.at_least && *c.at_least > named)
+            detail::fail(plan.file, c.pointer + "/at_least",
+                         "asks for " + std::to_string(*c.at_least) + " cells of the " +
+                             std::to_string(named) + " that \"a\" names");
+        if (c.among == "col" && no_cols)
+            detail::fail(plan.file, c.pointer + "/among",
+                         "table '" + c.table + "' has no column axes; use \"value\"");
     }
 }
 
@@ -121,15 +167,12 @@ std::vector<ClaimResult> evaluate_claims(const Plan& plan, const std::vector<Tab
         ClaimResult res;
         res.spec = &spec;
         const auto cells = cells_of(tables, spec.table);
-        const bool no_cols = [&] {
-            for (const auto& t : plan.tables)
-                if (t.id == spec.table) return t.cols.empty();
-            return false;
-        }();
+        const bool no_cols = table_has_no_cols(plan, spec.table);
         for (const auto& c : cells) {
             if (!matches(spec.a, c.at)) continue;
             ClaimCheck k;
             k.at = c.at;
+            k.value = c.value;
             k.ours = c.number;
             const bool ours = std::isfinite(c.number);
             if (spec.check == "below" || spec.check == "above") {
@@ -138,17 +181,17 @@ std::vector<ClaimResult> evaluate_claims(const Plan& plan, const std::vector<Tab
                     k.other_name = format_value(ojson(*spec.than));
                     k.has_data = ours;
                 } else {
-                    const CellAddress want = replaced(c.at, spec.b);
+                    const CellAddress want = replaced(c.at, spec.b, no_cols);
+                    if (same(want, c.at)) continue;  // a cell b names itself: the reference side
                     const auto it = std::find_if(cells.begin(), cells.end(),
                                                  [&](const Cell& x) { return same(x.at, want); });
-                    if (it == cells.end()) continue;  // no partner cell: not part of the claim
-                    k.other = it->number;
+                    k.other = it == cells.end() ? std::nan("") : it->number;
                     k.other_name = !spec.b.row.empty()     ? spec.b.row
                                    : !spec.b.col.empty()   ? spec.b.col
                                    : !spec.b.value.empty() ? spec.b.value
                                    : !spec.b.block.empty() ? spec.b.block
                                                            : spec.b.split;
-                    k.has_data = ours && std::isfinite(it->number);
+                    k.has_data = ours && std::isfinite(k.other);  // no partner: no data
                 }
                 k.passed =
                     k.has_data && (spec.check == "below" ? k.ours < k.other : k.ours > k.other);
@@ -200,8 +243,10 @@ std::vector<ClaimResult> evaluate_claims(const Plan& plan, const std::vector<Tab
 
 namespace {
 
-std::string num(double v) {
+// As the table prints the value (its decimals or digits); a plain number otherwise.
+std::string num(double v, const ValueSpec* spec = nullptr) {
     if (!std::isfinite(v)) return "—";
+    if (spec) return format_number_as(v, *spec);
     char buf[32];
     if (std::floor(v) == v && std::fabs(v) < 1e15)
         std::snprintf(buf, sizeof buf, "%.0f", v);
@@ -245,10 +290,12 @@ std::string check_text(const ClaimSpec& spec, const ClaimCheck& k) {
     std::ostringstream s;
     s << where_text(k.at) << ": ";
     if (!k.has_data) {
-        s << "no data (ours " << num(k.ours) << ", " << k.other_name << " " << num(k.other) << ")";
+        s << "no data (ours " << num(k.ours, k.value) << ", " << k.other_name << " "
+          << num(k.other, spec.than ? nullptr : k.value) << ")";
         return s.str();
     }
-    s << num(k.ours) << " " << relation(spec) << " " << num(k.other);
+    s << num(k.ours, k.value) << " " << relation(spec) << " "
+      << num(k.other, spec.than ? nullptr : k.value);
     if (spec.check == "lowest" || spec.check == "highest")
         s << " (best other: " << k.other_name << ")";
     else if (spec.check == "within")

@@ -18,8 +18,9 @@ void check_report_cells(const Plan& plan);
 
 struct ClaimCheck {  // one cell of a claim
     CellAddress at;
-    double ours = 0, other = 0;  // other: the compared cell, number, best other or reference
-    std::string other_name;      // what `other` is ("Raw point cloud", "paper", ...)
+    const ValueSpec* value = nullptr;  // the cell's value (how its numbers print)
+    double ours = 0, other = 0;        // other: the compared cell, number, best other or reference
+    std::string other_name;            // what `other` is ("Raw point cloud", "paper", ...)
     bool has_data = false, passed = false;
 };
 

@@ -111,7 +111,9 @@ std::vector<RecordFilter> read_where(const Plan& plan, const ojson& t, const std
     const ojson& w = t["where"];
     const std::string wp = p + "/where";
     if (!w.is_object()) fail(file, wp, "expected an object {\"axis or value\": condition}");
-    for (const auto& [name, cond] : w.items()) {
+    for (const auto& item : w.items()) {
+        const std::string name = item.key();  // not a structured binding: the lambda below uses it
+        const ojson& cond = item.value();
         const std::string np = wp + "/" + pointer_token(name);
         RecordFilter f;
         f.name = name;
@@ -136,8 +138,12 @@ std::vector<RecordFilter> read_where(const Plan& plan, const ojson& t, const std
             } else if (order ? !v.is_number() : (v.is_structured() || v.is_null())) {
                 fail(file, q, order ? "expected a number" : "expected a number, string or boolean");
             }
-            if (!f.on_axis && !v.is_number() && !(op == "in"))
+            if (!f.on_axis && !v.is_number() && op != "in")
                 fail(file, q, "'" + name + "' is a value: compare it with a number");
+            if (!f.on_axis && op == "in")
+                for (const auto& x : v)
+                    if (!x.is_number())
+                        fail(file, q, "'" + name + "' is a value: expected a list of numbers");
             RecordFilter g = f;
             g.op = op, g.operand = v, g.pointer = q;
             out.push_back(g);
@@ -240,13 +246,23 @@ TableSpec read_table(const Plan& plan, const ojson& t, const std::string& file,
     if (!t.contains("rows"))
         fail(file, p + "/rows", "missing; expected an axis name or list of them");
     s.rows = get_axes(plan, t, "rows", file, p);
+    if (s.rows.empty()) fail(file, p + "/rows", "expected at least one axis");
     s.cols = get_axes(plan, t, "cols", file, p);
     s.blocks = get_axes(plan, t, "blocks", file, p);
     s.block_title = get_string(t, "block_title", file, p, false);
     if (s.block_title.empty())
         for (const auto& b : s.blocks)
             s.block_title += (s.block_title.empty() ? "" : ", ") + b + " {" + b + "}";
-    check_braces(plan, s.block_title, file, p + "/block_title");
+    for (size_t open = s.block_title.find('{'); open != std::string::npos;
+         open = s.block_title.find('{', open + 1)) {  // only the block axes fill a block's title
+        const size_t close = s.block_title.find('}', open);
+        if (close == std::string::npos) fail(file, p + "/block_title", "unclosed '{'");
+        const std::string axis = s.block_title.substr(open + 1, close - open - 1);
+        if (std::find(s.blocks.begin(), s.blocks.end(), axis) == s.blocks.end())
+            fail(file, p + "/block_title",
+                 "'{" + axis + "}' is not one of the table's \"blocks\" axes (" + list(s.blocks) +
+                     ")");
+    }
     if (t.contains("value") == t.contains("values"))
         fail(file, p + "/value",
              "expected exactly one of \"value\" (one value) or \"values\" (a list)");
@@ -508,7 +524,13 @@ void read_report_specs(const ojson& m, const std::string& file, Plan& plan) {
                 for (int n = 2; taken(t.id); ++n) t.id = base + "_" + std::to_string(n);
                 plan.tables.push_back(std::move(t));
             } else if (std::string(key) == "plots") {
-                plan.plots.push_back(read_plot(plan, m[key][i], file, p));
+                PlotSpec plot = read_plot(plan, m[key][i], file, p);
+                for (const auto& other : plan.plots)
+                    if (other.file == plot.file)
+                        fail(file, p + (m[key][i].contains("file") ? "/file" : "/title"),
+                             "a second plot with file '" + plot.file +
+                                 "'; give one a \"file\" of its own");
+                plan.plots.push_back(std::move(plot));
             } else {
                 plan.claims.push_back(read_claim(plan, m[key][i], file, p));
             }

@@ -40,6 +40,42 @@ double aggregate(const std::string& how, std::vector<double> v) {
     throw Error("unknown aggregate '" + how + "'");
 }
 
+std::string axis_text(const ojson& axes, const std::string& name) {
+    auto it = axes.find(name);
+    return it == axes.end() || it->is_null() ? std::string() : format_value(*it);
+}
+
+size_t index_of(std::vector<std::string>& list, const std::string& key) {
+    auto it = std::find(list.begin(), list.end(), key);
+    if (it != list.end()) return static_cast<size_t>(it - list.begin());
+    list.push_back(key);
+    return list.size() - 1;
+}
+
+bool text_number(const std::string& s, double& out) {
+    if (s.empty()) return false;
+    char* end = nullptr;
+    out = std::strtod(s.c_str(), &end);
+    return !*end && std::isfinite(out);
+}
+
+std::string format_number_as(double v, const ValueSpec& spec) {
+    char buf[64];
+    if (spec.decimals >= 0)
+        std::snprintf(buf, sizeof buf, "%.*f", spec.decimals, v);
+    else if (std::floor(v) == v && std::fabs(v) < 1e15)
+        std::snprintf(buf, sizeof buf, "%.0f", v);
+    else
+        std::snprintf(buf, sizeof buf, "%.*g", spec.digits, v);
+    return buf;
+}
+
+bool matches(const CellSelector& s, const CellAddress& a) {
+    return (s.split.empty() || s.split == a.split) && (s.block.empty() || s.block == a.block) &&
+           (s.row.empty() || s.row == a.row) && (s.col.empty() || s.col == a.col) &&
+           (s.value.empty() || s.value == a.value);
+}
+
 std::optional<double> record_value(const RunRecord& r, const std::string& name) {
     if (name.rfind("counts.", 0) == 0) return r.counts.get(name.substr(7));
     if (name.rfind("timings_s.", 0) == 0) return r.timings_s.get(name.substr(10));
@@ -64,11 +100,8 @@ bool same_scalar(const ojson& axis, const ojson& operand) {
     const std::string a = format_value(axis);
     const std::string b = operand.is_string() ? operand.get<std::string>() : format_value(operand);
     if (a == b) return true;
-    char* end = nullptr;
-    const double x = std::strtod(a.c_str(), &end);
-    if (a.empty() || *end) return false;
-    const double y = std::strtod(b.c_str(), &end);
-    return !b.empty() && !*end && x == y;
+    double x = 0, y = 0;
+    return text_number(a, x) && text_number(b, y) && x == y;
 }
 
 bool passes_one(const RecordFilter& f, const RunRecord& r) {
@@ -82,8 +115,12 @@ bool passes_one(const RecordFilter& f, const RunRecord& r) {
         }
         if (f.op == "==") return same_scalar(*it, f.operand);
         if (f.op == "!=") return !same_scalar(*it, f.operand);
-        if (!it->is_number()) return false;
-        return compare_number(f.op, it->get<double>(), f.operand.get<double>());
+        double x = 0;  // a number, or text that is one (a tag filled from a parameter)
+        if (it->is_number())
+            x = it->get<double>();
+        else if (!it->is_string() || !text_number(it->get<std::string>(), x))
+            return false;
+        return compare_number(f.op, x, f.operand.get<double>());
     }
     const std::optional<double> v = record_value(r, f.name);
     if (!v || std::isnan(*v)) return false;
@@ -107,6 +144,8 @@ double cell_stat(const TableCell& cell, const std::string& stat, const ValueSpec
     if (stat == "pooled") {
         const MetricOutput* out = Registry::get().output_for(value.value);
         if (!out || !out->pool || cell.pool_stats.empty()) return std::nan("");
+        for (const auto& st : cell.pool_stats)  // a run without them: no pooled value, not a part
+            if (st.empty()) return std::nan("");
         return out->pool(cell.pool_stats) * value.scale;
     }
     return aggregate(stat, cell.values);
@@ -119,12 +158,6 @@ double cell_number(const TableCell& cell, const ValueSpec& value) {
 
 namespace {
 
-// A run's value of an axis, "" when the run lacks it (e.g. filter.leaf_m of an identity run).
-std::string axis_text(const ojson& axes, const std::string& name) {
-    auto it = axes.find(name);
-    return it == axes.end() ? std::string() : format_value(*it);
-}
-
 std::vector<std::string> keys_of(const ojson& axes, const std::vector<std::string>& names) {
     std::vector<std::string> k;
     for (const auto& n : names) k.push_back(axis_text(axes, n));
@@ -135,24 +168,6 @@ std::string joined(const std::vector<std::string>& keys, const std::string& none
     std::string k;
     for (size_t i = 0; i < keys.size(); ++i) k += (i ? " / " : "") + keys[i];
     return keys.empty() ? none : k;
-}
-
-size_t index_of(std::vector<std::string>& list, const std::string& key) {
-    auto it = std::find(list.begin(), list.end(), key);
-    if (it != list.end()) return static_cast<size_t>(it - list.begin());
-    list.push_back(key);
-    return list.size() - 1;
-}
-
-std::string format_number_as(double v, const ValueSpec& spec) {
-    char buf[64];
-    if (spec.decimals >= 0)
-        std::snprintf(buf, sizeof buf, "%.*f", spec.decimals, v);
-    else if (std::floor(v) == v && std::fabs(v) < 1e15)
-        std::snprintf(buf, sizeof buf, "%.0f", v);
-    else
-        std::snprintf(buf, sizeof buf, "%.*g", spec.digits, v);
-    return buf;
 }
 
 }  // namespace
@@ -314,11 +329,8 @@ std::vector<Table> build_tables(const Plan& plan, const std::vector<RunRecord>& 
                 for (size_t r = 0; r < t.rows.size(); ++r)
                     for (size_t g = 0; g < t.col_names.size(); ++g)
                         for (size_t v = 0; v < spec.values.size(); ++v) {
-                            const CellAddress a = address_of(t, r, g, v);
-                            if ((ref.split.empty() || ref.split == a.split) &&
-                                (ref.block.empty() || ref.block == a.block) && ref.row == a.row &&
-                                (ref.col.empty() || ref.col == a.col) &&
-                                (ref.value.empty() || ref.value == a.value))
+                            if (matches({ref.split, ref.block, ref.row, ref.col, ref.value},
+                                        address_of(t, r, g, v)))
                                 t.cells[r][g * spec.values.size() + v].reference = ref.number;
                         }
             }
@@ -451,15 +463,24 @@ std::string latex_cell(const std::string& text) {
 
 }  // namespace
 
+namespace {
+// A '|' in a key, label or cell would end a Markdown cell.
+std::string md_escape(const std::string& text) {
+    std::string out;
+    for (char c : text) out += c == '|' ? std::string("\\|") : std::string(1, c);
+    return out;
+}
+}  // namespace
+
 std::string render_markdown(const Table& t) {
     const auto levels = header_levels(t);
     const size_t nrow_axes = std::max<size_t>(t.spec->rows.size(), 1);
     std::ostringstream s;
     s << "### " << t.title << "\n\n|";
     for (size_t i = 0; i < nrow_axes; ++i)
-        s << " " << (i < t.spec->rows.size() ? t.spec->rows[i] : "") << " |";
+        s << " " << md_escape(i < t.spec->rows.size() ? t.spec->rows[i] : "") << " |";
     for (size_t c = 0; c < levels[0].size(); ++c)
-        s << " " << (continues(levels, 0, c) ? "" : levels[0][c]) << " |";
+        s << " " << (continues(levels, 0, c) ? "" : md_escape(levels[0][c])) << " |";
     s << "\n|";
     for (size_t i = 0; i < nrow_axes; ++i) s << "---|";
     for (size_t c = 0; c < levels[0].size(); ++c) s << "---:|";
@@ -468,22 +489,25 @@ std::string render_markdown(const Table& t) {
         s << "|";
         for (size_t k = 0; k < nrow_axes; ++k) s << " |";
         for (size_t c = 0; c < levels[i].size(); ++c)
-            s << " " << (continues(levels, i, c) ? "" : "**" + levels[i][c] + "**") << " |";
+            s << " " << (continues(levels, i, c) ? "" : "**" + md_escape(levels[i][c]) + "**")
+              << " |";
         s << "\n";
     }
     const size_t ncols = levels[0].size();
     for (size_t r = 0; r < t.rows.size(); ++r) {
         const TableRow& row = t.rows[r];
         if (!t.spec->blocks.empty() && (r == 0 || t.rows[r - 1].block != row.block)) {
-            s << "| **" << t.block_titles[row.block] << "** |";
+            s << "| **" << md_escape(t.block_titles[row.block]) << "** |";
             for (size_t k = 1; k < nrow_axes + ncols; ++k) s << " |";
             s << "\n";
         }
         s << "|";
         for (size_t k = 0; k < nrow_axes; ++k)
-            s << " " << (k < row.keys.size() ? row.keys[k] : row.key) << " |";
+            s << " " << md_escape(k < row.keys.size() ? row.keys[k] : row.key) << " |";
         for (size_t c = 0; c < ncols; ++c)
-            s << " " << cell_text(t.cells[r][c], t.spec->values[c % t.value_count()], "—") << " |";
+            s << " "
+              << md_escape(cell_text(t.cells[r][c], t.spec->values[c % t.value_count()], "—"))
+              << " |";
         s << "\n";
     }
     s << "\n_" << footer_text(t) << "_\n";

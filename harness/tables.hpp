@@ -23,6 +23,15 @@ namespace pcb {
 /// Names: mean, median, min, max, std (sample, n-1), count / n, sum.
 double aggregate(const std::string& how, std::vector<double> values);
 
+/// A run's value of an axis as text, "" when the run lacks it (filter.leaf_m of an identity run).
+std::string axis_text(const ojson& axes, const std::string& name);
+/// The position of `key` in `list`, appended when absent (first-seen order).
+size_t index_of(std::vector<std::string>& list, const std::string& key);
+/// Whether `s` is a whole finite number (into `out`).
+bool text_number(const std::string& s, double& out);
+/// A number as a value's cells print it: its decimals, else integral as an integer, else digits.
+std::string format_number_as(double v, const ValueSpec& spec);
+
 /// A run's value by name: a metric value, "counts.<name>" or "timings_s.<name>".
 std::optional<double> record_value(const RunRecord& r, const std::string& name);
 
@@ -71,6 +80,8 @@ struct CellAddress {
     std::string split, block, row, col, value;
 };
 CellAddress address_of(const Table& t, size_t row, size_t group, size_t value);
+/// Whether the cell at `a` is one the selector names (an empty key names any).
+bool matches(const CellSelector& s, const CellAddress& a);
 
 /// The text of a cell ("0.123 ± 0.045", with " (ref, +diff)" when it has a reference), `empty`
 /// when it has no number.

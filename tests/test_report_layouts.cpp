@@ -60,7 +60,13 @@ const char* kManifest = R"JSON({
     {"id": "nodata", "claim": "a failed cell", "table": "blocks", "check": "below",
      "a": {"row": "random 0.5", "col": "0.01"}, "than": 10},
     {"id": "than", "claim": "CD below 3 somewhere", "table": "groups", "check": "below",
-     "a": {"value": "CD"}, "than": 3, "at_least": 1}
+     "a": {"value": "CD"}, "than": 3, "at_least": 1},
+    {"id": "self", "claim": "CD below identity's", "table": "groups", "check": "below",
+     "a": {"value": "CD"}, "b": {"row": "identity"}},
+    {"id": "other_value", "claim": "identity HD below its CD", "table": "groups", "check": "below",
+     "a": {"row": "identity", "value": "HD"}, "b": {"value": "CD"}},
+    {"id": "partner_failed", "claim": "random 0.5 below random 0.25", "table": "blocks",
+     "check": "below", "a": {"row": "random 0.25", "value": "CD"}, "b": {"row": "random 0.5"}}
   ]
 })JSON";
 
@@ -173,6 +179,13 @@ TEST_F(Layouts, AxisFiltersShapeTheLayout) {
     EXPECT_EQ(t.rows[1].key, "0.25");
     EXPECT_EQ(pcb::cell_number(t.cells[0][0], plan.tables[2].values[0]), 2.0);  // run 4 failed
     EXPECT_EQ(pcb::cell_number(t.cells[1][0], plan.tables[2].values[0]), 5.0);  // (4 + 6) / 2
+    // An order comparison on a tag filled from a number parameter.
+    ojson m = ojson::parse(kManifest);
+    m["tables"][2]["where"] = ojson::parse(R"({"r": {"<": 0.4}})");
+    const pcb::Plan p = plan_of(m);
+    const auto filtered = pcb::build_tables(p, records_of(p));
+    ASSERT_EQ(filtered[2].rows.size(), 1u);
+    EXPECT_EQ(filtered[2].rows[0].key, "0.25");
 }
 
 TEST_F(Layouts, TagsAreAxesButNotPartOfTheRunId) {
@@ -184,14 +197,14 @@ TEST_F(Layouts, TagsAreAxesButNotPartOfTheRunId) {
     ASSERT_EQ(bare.runs.size(), plan.runs.size());
     for (size_t i = 0; i < plan.runs.size(); ++i)
         EXPECT_EQ(bare.runs[i].run_id, plan.runs[i].run_id);
-    EXPECT_EQ(plan.runs[1].axes["r"], "0.5");
+    EXPECT_EQ(plan.runs[1].axes["r"], 0.5);  // "{ratio}" alone: the parameter's own value
     EXPECT_EQ(plan.runs[0].axes["family"], "none");
     EXPECT_FALSE(plan.runs[0].axes.contains("r"));
 }
 
 TEST_F(Layouts, ClaimsVerdictsAndNumbers) {
     const auto res = pcb::evaluate_claims(plan, tables);
-    ASSERT_EQ(res.size(), 7u);
+    ASSERT_EQ(res.size(), 10u);
     auto verdict = [&](size_t i) {
         return res[i].verdict + " " + std::to_string(res[i].passed) + "/" +
                std::to_string(res[i].evaluated) + " need " + std::to_string(res[i].needed) +
@@ -211,6 +224,12 @@ TEST_F(Layouts, ClaimsVerdictsAndNumbers) {
     EXPECT_TRUE(res[4].checks[10].passed);                 // random 0.25, 0.01, CD
     EXPECT_EQ(verdict(5), "no data 0/0 need 0 nodata 2");  // the failed run's cells
     EXPECT_EQ(verdict(6), "holds 1/2 need 1 nodata 0");    // CD 2 < 3, 4 > 3
+    // b names some of a's own cells: identity is not compared with itself; random 4 > 2.
+    EXPECT_EQ(verdict(7), "does not hold 0/1 need 1 nodata 0");
+    // No column axes: naming another value names its column too (HD 0.5 < CD 2 of identity).
+    EXPECT_EQ(verdict(8), "holds 1/1 need 1 nodata 0");
+    // random 0.25 vs random 0.5: 4 vs 2 at 0.0; at 0.01 the partner's run failed: no data.
+    EXPECT_EQ(verdict(9), "does not hold 0/1 need 1 nodata 1");
     const std::string md = pcb::render_claims_markdown(res);
     EXPECT_NE(md.find("- **holds** — random above raw (Sec. 4): 2 of 2 cells (needs all); table "
                       "`blocks`\n  - random, random 0.25, 0.0, CD: 4 > 1 (raw) ✓\n"),
@@ -223,6 +242,7 @@ TEST_F(Layouts, ClaimsVerdictsAndNumbers) {
     EXPECT_NE(md.find("  - identity, HD: 0.5 ≤ 0.5 (best other: random_sample) ✓\n"),
               std::string::npos)
         << md;
+    EXPECT_NE(md.find("  - identity, CD: 2.00 < 3 ✓\n"), std::string::npos) << md;  // decimals 2
     const std::string html = pcb::render_claims_html(res);
     EXPECT_NE(html.find("data-claim=\"nodata\" data-verdict=\"no data\""), std::string::npos);
     EXPECT_NE(html.find("data-claim=\"lowest\" data-verdict=\"holds\""), std::string::npos);
@@ -281,6 +301,24 @@ TEST(LayoutSpecs, BadSpecsNameTheirPointer) {
                     "/stages/filter/0/tags/t", "expected a string");
     expect_fails_at("/stages/filter/1/tags/r", "{radius}", "/stages/filter/1/tags/r", "radius");
     expect_fails_at("/tables/2/file", "Only random", "/tables/2/file", "file stem");
+    expect_fails_at("/tables/0/rows", ojson::array(), "/tables/0/rows", "at least one axis");
+    expect_fails_at("/tables/1/block_title", "{dataset}", "/tables/1/block_title",
+                    "not one of the table's \"blocks\"");
+    expect_fails_at("/tables/0/where", ojson::parse(R"({"hausdorff": {"in": ["a"]}})"),
+                    "/tables/0/where/hausdorff/in", "list of numbers");
+    expect_fails_at("/tables/1/reference/cells/0/value", "", "/tables/1/reference/cells/0",
+                    "names 2 cells");  // CD and HD of that row and column
+    expect_fails_at("/claims/6/at_least", 3, "/claims/6/at_least", "asks for 3 cells of the 2");
+    expect_fails_at("/claims/2/among", "col", "/claims/2/among", "no column axes");
+    expect_fails_at("/claims/0/b", ojson::parse(R"({"row": "random 0.25"})"), "/claims/0/b",
+                    "no cell to compare with");
+    expect_fails_at("/plots", ojson::parse(R"([{"x": "filter", "y": "hausdorff"},
+                                               {"x": "filter", "y": "hausdorff", "type": "bar"}])"),
+                    "/plots/1/title", "a second plot with file 'hausdorff_vs_filter'");
+    expect_fails_at("/stages/filter/0/tags", ojson::parse(R"({"filter.ratio": 1})"),
+                    "/stages/filter/0/tags/filter.ratio", "axis of other runs");
+    expect_fails_at("/dataset/tags", ojson::parse(R"({"family": "x"})"),
+                    "/stages/filter/0/tags/family", "set by two entries of the same run");
     expect_fails_at("/tables/2/id", "groups", "/tables/2/id", "a second table with id 'groups'");
     {  // without an "id", a title whose slug is taken gets "_2"
         ojson m = ojson::parse(kManifest);
