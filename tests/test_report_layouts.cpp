@@ -369,3 +369,22 @@ TEST(LayoutSpecs, DuplicateKeysAreAnError) {
 }
 
 }  // namespace
+
+namespace {
+
+// A bad spec stops `pcbench run` before any run: exit status 2, the JSON pointer in the message,
+// no results folder.
+TEST(LayoutSpecs, RunExitsTwoBeforeAnyRun) {
+    pcb::test::TempDir dir;
+    ojson m = ojson::parse(kManifest);
+    m["claims"][0]["a"]["row"] = "random 0.3";
+    const std::string path = dir.file("bad.json");
+    pcb::atomic_write_string(path, m.dump(2));
+    const auto r = pcb::test::run_command({PCB_CLI, "run", path, "--out", dir.file("out"), "-q"});
+    EXPECT_EQ(r.status, 2) << r.output;
+    EXPECT_NE(r.output.find(path + ": /claims/0/a: no row 'random 0.3'"), std::string::npos)
+        << r.output;
+    EXPECT_FALSE(std::filesystem::exists(dir.file("out")));
+}
+
+}  // namespace
