@@ -42,12 +42,13 @@ std::string chain_key(const std::vector<StageConfig>& stages, size_t count) {
 
 std::string run_id(const std::string& dataset_key, uint64_t manifest_seed,
                    const std::vector<StageConfig>& stages) {
-    json canon = json::object();
-    canon["dataset"] = json::parse(dataset_key);
-    canon["seed"] = manifest_seed;
-    canon["stages"] = json::array();
-    for (const auto& s : stages) canon["stages"].push_back(stage_json(s));
-    return sha256_hex(canon.dump()).substr(0, 16);
+    // The canonical JSON {"dataset": key, "seed": seed, "stages": [...]} (sorted keys) written
+    // directly: the key is already canonical JSON (dataset_key), so no parse of it per run.
+    std::string canon = "{\"dataset\":" + dataset_key +
+                        ",\"seed\":" + std::to_string(manifest_seed) + ",\"stages\":[";
+    for (size_t i = 0; i < stages.size(); ++i)
+        canon += (i ? "," : "") + stage_json(stages[i]).dump();
+    return sha256_hex(canon + "]}").substr(0, 16);
 }
 
 std::string metric_entry(const MetricSpec& m) {

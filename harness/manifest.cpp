@@ -477,7 +477,12 @@ Plan make_plan(const ojson& m, const std::string& file, const std::optional<Plan
 
     std::map<std::string, std::vector<std::string>> seen;
     std::map<std::string, std::string> tag_axes;  // tag -> the pointer of an entry setting it
-    for (const auto& combo : sweep.combos)
+    for (const auto& combo : sweep.combos) {
+        // A stage configuration depends on its entry and the sweep's combination only: made once
+        // per combination (on first use, so errors come in the same order), not once per item.
+        std::vector<std::vector<std::optional<StageConfig>>> made(plan.stage_names.size());
+        for (size_t s = 0; s < plan.stage_names.size(); ++s)
+            made[s].resize(entries[plan.stage_names[s]].size());
         for (const auto& de : entries["dataset"])
             for (const auto& d : make_datasets(de, combo, file)) {
                 std::vector<StageConfig> stages;
@@ -485,9 +490,13 @@ Plan make_plan(const ojson& m, const std::string& file, const std::optional<Plan
                 std::vector<size_t> pos(plan.stage_names.size(), 0);
                 while (true) {
                     stages.clear();
-                    for (size_t s = 0; s < plan.stage_names.size(); ++s)
-                        stages.push_back(make_stage(entries[plan.stage_names[s]][pos[s]],
-                                                    plan.stage_names[s], combo, file, plan.origin));
+                    for (size_t s = 0; s < plan.stage_names.size(); ++s) {
+                        auto& c = made[s][pos[s]];
+                        if (!c)
+                            c = make_stage(entries[plan.stage_names[s]][pos[s]],
+                                           plan.stage_names[s], combo, file, plan.origin);
+                        stages.push_back(*c);
+                    }
                     check_chain(stages, file);
                     add_run(plan, d, stages, file, seen, tag_axes);
                     size_t s = plan.stage_names.size();
@@ -496,6 +505,7 @@ Plan make_plan(const ojson& m, const std::string& file, const std::optional<Plan
                     if (s == 0) break;
                 }
             }
+    }
     std::set<std::string> names;
     for (const auto& r : plan.runs)
         for (const auto& [k, v] : r.axes.items())

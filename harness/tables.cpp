@@ -6,6 +6,7 @@
 #include <limits>
 #include <numeric>
 #include <sstream>
+#include <unordered_map>
 
 #include "core/error.hpp"
 #include "core/fs.hpp"
@@ -202,18 +203,35 @@ std::string cell_text(const TableCell& c, const ValueSpec& value, const std::str
 
 namespace {
 
+// Keys in first-seen order with a hash index (a table of 10^4 rows must not search a list).
+struct Seen {
+    std::vector<std::string> keys;
+    std::unordered_map<std::string, size_t> pos;
+    size_t add(const std::string& key) {
+        const auto [it, fresh] = pos.emplace(key, keys.size());
+        if (fresh) keys.push_back(key);
+        return it->second;
+    }
+};
+
 struct Layout {
-    std::vector<std::string> splits;
+    Seen splits;
     // Per split: blocks, rows and columns in first-seen order of the plan's runs.
     struct Part {
-        std::vector<std::string> block_keys, block_titles;
-        std::vector<std::vector<std::string>> block_rows;  // row keys (joined) per block
+        Seen blocks;
+        std::vector<std::string> block_titles;
+        std::vector<Seen> block_rows;  // row keys (joined) per block
         std::vector<std::vector<std::vector<std::string>>> block_row_keys;
-        std::vector<std::string> col_names;
+        Seen cols;
         std::vector<std::vector<std::string>> col_keys;
         ojson title_values;
     };
     std::vector<Part> parts;
+    struct At {  // where each record goes
+        bool in = false;
+        size_t split = 0, block = 0, row = 0, col = 0;  // row: within its block
+    };
+    std::vector<At> at;
 };
 
 std::vector<RecordFilter> axis_filters(const std::vector<RecordFilter>& all) {
@@ -225,35 +243,40 @@ std::vector<RecordFilter> axis_filters(const std::vector<RecordFilter>& all) {
 
 Layout layout_of(const Plan& plan, const TableSpec& spec, const std::vector<RunRecord>& records) {
     Layout L;
+    L.at.resize(records.size());
     const auto on_axes = axis_filters(spec.where);
     const std::string where = plan.file + ": table \"" + spec.title + "\"";
-    for (const auto& r : records) {
+    for (size_t i = 0; i < records.size(); ++i) {
+        const RunRecord& r = records[i];
         if (!passes(on_axes, r)) continue;
-        const size_t s = index_of(L.splits, spec.split ? axis_text(r.axes, *spec.split) : "");
-        if (s == L.parts.size()) {
+        Layout::At& at = L.at[i];
+        at.in = true;
+        at.split = L.splits.add(spec.split ? axis_text(r.axes, *spec.split) : "");
+        if (at.split == L.parts.size()) {
             L.parts.emplace_back();
             ojson tv = ojson::object();
             for (const auto& a : plan.axis_names) tv[a] = "";
             for (const auto& [k, v] : r.axes.items()) tv[k] = v;
-            L.parts[s].title_values = tv;
+            L.parts[at.split].title_values = tv;
         }
-        auto& P = L.parts[s];
+        auto& P = L.parts[at.split];
         const auto bkeys = keys_of(r.axes, spec.blocks);
-        const size_t b = index_of(P.block_keys, joined(bkeys, ""));
-        if (b == P.block_titles.size()) {
+        at.block = P.blocks.add(joined(bkeys, ""));
+        if (at.block == P.block_titles.size()) {
             ojson bv = ojson::object();
-            for (size_t i = 0; i < spec.blocks.size(); ++i) bv[spec.blocks[i]] = bkeys[i];
+            for (size_t k = 0; k < spec.blocks.size(); ++k) bv[spec.blocks[k]] = bkeys[k];
             P.block_titles.push_back(
                 spec.blocks.empty() ? "" : fill_braces(spec.block_title, bv, where));
             P.block_rows.emplace_back();
             P.block_row_keys.emplace_back();
         }
         const auto rkeys = keys_of(r.axes, spec.rows);
-        if (index_of(P.block_rows[b], joined(rkeys, "all")) == P.block_row_keys[b].size())
-            P.block_row_keys[b].push_back(rkeys);
+        at.row = P.block_rows[at.block].add(joined(rkeys, "all"));
+        if (at.row == P.block_row_keys[at.block].size())
+            P.block_row_keys[at.block].push_back(rkeys);
         const auto ckeys = keys_of(r.axes, spec.cols);
-        if (index_of(P.col_names, joined(ckeys, "")) == P.col_keys.size())
-            P.col_keys.push_back(ckeys);
+        at.col = P.cols.add(joined(ckeys, ""));
+        if (at.col == P.col_keys.size()) P.col_keys.push_back(ckeys);
     }
     return L;
 }
@@ -265,19 +288,22 @@ std::vector<Table> build_tables(const Plan& plan, const std::vector<RunRecord>& 
     for (const auto& spec : plan.tables) {
         const Layout L = layout_of(plan, spec, records);
         const size_t first = out.size();
-        for (size_t s = 0; s < L.splits.size(); ++s) {
+        std::vector<std::vector<size_t>> block_start(L.parts.size());  // first row of each block
+        for (size_t s = 0; s < L.parts.size(); ++s) {
             const auto& P = L.parts[s];
             Table t;
             t.spec = &spec;
             t.id = spec.id;
-            t.split_value = L.splits[s];
-            t.block_keys = P.block_keys;
+            t.split_value = L.splits.keys[s];
+            t.block_keys = P.blocks.keys;
             t.block_titles = P.block_titles;
-            for (size_t b = 0; b < P.block_rows.size(); ++b)
-                for (size_t i = 0; i < P.block_rows[b].size(); ++i)
-                    t.rows.push_back({b, P.block_row_keys[b][i], P.block_rows[b][i]});
+            for (size_t b = 0; b < P.block_rows.size(); ++b) {
+                block_start[s].push_back(t.rows.size());
+                for (size_t i = 0; i < P.block_rows[b].keys.size(); ++i)
+                    t.rows.push_back({b, P.block_row_keys[b][i], P.block_rows[b].keys[i]});
+            }
             t.col_keys = P.col_keys;
-            t.col_names = P.col_names;
+            t.col_names = P.cols.keys;
             t.cells.assign(t.rows.size(),
                            std::vector<TableCell>(t.col_names.size() * spec.values.size()));
             t.title = fill_braces(spec.title, P.title_values,
@@ -288,31 +314,19 @@ std::vector<Table> build_tables(const Plan& plan, const std::vector<RunRecord>& 
                     : detail::slug(spec.split ? t.title : spec.title);
             out.push_back(std::move(t));
         }
-        // Cells: each ok run that passes the filters, into its split's table.
-        std::map<std::string, size_t> row_index;  // split \x1f block \x1f row -> row
-        for (size_t i = first; i < out.size(); ++i)
-            for (size_t r = 0; r < out[i].rows.size(); ++r)
-                row_index[std::to_string(i) + '\x1f' + out[i].block_keys[out[i].rows[r].block] +
-                          '\x1f' + out[i].rows[r].key] = r;
-        for (const auto& r : records) {
-            if (!r.ok() || !passes(spec.where, r)) continue;
-            const std::string split = spec.split ? axis_text(r.axes, *spec.split) : "";
-            const size_t ti =
-                first + static_cast<size_t>(std::find(L.splits.begin(), L.splits.end(), split) -
-                                            L.splits.begin());
-            Table& t = out[ti];
-            const auto it = row_index.find(std::to_string(ti) + '\x1f' +
-                                           joined(keys_of(r.axes, spec.blocks), "") + '\x1f' +
-                                           joined(keys_of(r.axes, spec.rows), "all"));
-            const size_t group =
-                static_cast<size_t>(std::find(t.col_names.begin(), t.col_names.end(),
-                                              joined(keys_of(r.axes, spec.cols), "")) -
-                                    t.col_names.begin());
+        // Cells: each ok run that passes the filters, at the place the layout gave it.
+        for (size_t i = 0; i < records.size(); ++i) {
+            const RunRecord& r = records[i];
+            const Layout::At& at = L.at[i];
+            if (!at.in || !r.ok() || !passes(spec.where, r)) continue;
+            Table& t = out[first + at.split];
+            const size_t row = block_start[at.split][at.block] + at.row;
+            const size_t group = at.col;
             for (size_t v = 0; v < spec.values.size(); ++v) {
                 const ValueSpec& vs = spec.values[v];
                 const std::optional<double> x = record_value(r, vs.value);
                 if (!x || std::isnan(*x) || !passes(vs.where, r)) continue;  // NaN: no value
-                TableCell& c = t.cells[it->second][group * spec.values.size() + v];
+                TableCell& c = t.cells[row][group * spec.values.size() + v];
                 c.values.push_back(*x * vs.scale);
                 c.run_ids.push_back(r.run_id);
                 if (std::find(vs.stats.begin(), vs.stats.end(), "pooled") != vs.stats.end()) {
