@@ -120,13 +120,6 @@ std::string shortened(const std::string& s, size_t max) {
            " more bytes on the run's page)";
 }
 
-bool is_number_text(const std::string& s) {
-    if (s.empty()) return false;
-    char* end = nullptr;
-    std::strtod(s.c_str(), &end);
-    return end && *end == '\0';
-}
-
 // A path segment for an href: unreserved characters as they are, others %XX.
 std::string url_segment(const std::string& s) {
     static const char* hex = "0123456789ABCDEF";
@@ -367,7 +360,8 @@ std::string runs_section(const Plan& plan, const std::vector<RunRecord>& records
           << esc(r.status) << "</td>";
         for (const auto& a : varying) {
             const std::string v = value_of(r, a);
-            s << (is_number_text(v) ? "<td class=\"num\">" : "<td>") << esc(v) << "</td>";
+            double x = 0;
+            s << (text_number(v, x) ? "<td class=\"num\">" : "<td>") << esc(v) << "</td>";
         }
         for (const auto& m : metrics) {
             const auto v = r.metrics.get(m);

@@ -706,10 +706,8 @@ std::string write_tables(const std::string& out_dir, const std::vector<Table>& t
                 atomic_write_string(base.string() + ".md", md);
             else if (f == "csv")
                 atomic_write_string(base.string() + ".csv", render_csv(t));
-            else if (f == "tex")
+            else  // "tex" (checked above)
                 atomic_write_string(base.string() + ".tex", render_latex(t));
-            else
-                throw Error("--format " + f + ": expected md, csv or tex");
         }
     }
     return all;
