@@ -62,6 +62,11 @@ target_link_libraries(pcb_objects PUBLIC
   Eigen3::Eigen nlohmann_json::nlohmann_json CLI11::CLI11 nanoflann::nanoflann Threads::Threads
   ${PCL_LIBRARIES} Open3D::Open3D ${GMP_LIBRARY})
 
+# The FPFH pair loop vectorises only without errno on square roots and with its selects taken as
+# non-trapping (values are unchanged: IEEE arithmetic either way, no reassociation, no FMA).
+set_source_files_properties(kernels/fpfh/fpfh_kernel.cpp PROPERTIES
+  COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
+
 add_executable(pcbench harness/main.cpp)
 target_compile_options(pcbench PRIVATE ${PCB_WARNINGS})
 target_link_libraries(pcbench PRIVATE pcb_objects)

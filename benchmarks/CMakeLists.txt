@@ -40,3 +40,6 @@ target_link_libraries(bench_upsampling PRIVATE pcb_objects benchmark::benchmark)
 
 add_executable(bench_report bench_report.cpp)
 target_link_libraries(bench_report PRIVATE pcb_objects benchmark::benchmark)
+
+add_executable(bench_fpfh bench_fpfh.cpp)
+target_link_libraries(bench_fpfh PRIVATE pcb_objects benchmark::benchmark)

@@ -130,14 +130,15 @@ TEST_P(DescriptorRotated, NearestNeighbourIsTheSameKeypoint) {
     EXPECT_GE(rate, GetParam().min_rate);
 }
 
-// Measured (fandisk, 6000 points, 120 keypoints; PCL 1.13, Open3D 0.16): fpfh 1.000,
+// Measured (fandisk, 6000 points, 120 keypoints; PCL 1.13, Open3D 0.16): fpfh and fpfh_pcl 1.000,
 // fpfh_open3d 0.983, shot 0.925, shot_color 0.933, usc 0.958, spin_image 1.000. SHOT and USC
 // lose a few keypoints whose local frame is ambiguous (near-equal eigenvalues on planes), where
 // float rounding of the moved copy flips an axis.
 INSTANTIATE_TEST_SUITE_P(Descriptor, DescriptorRotated,
-                         ::testing::Values(MatchCase{"fpfh", 0.9}, MatchCase{"fpfh_open3d", 0.9},
-                                           MatchCase{"shot", 0.8}, MatchCase{"shot_color", 0.8},
-                                           MatchCase{"usc", 0.85}, MatchCase{"spin_image", 0.9}),
+                         ::testing::Values(MatchCase{"fpfh", 0.9}, MatchCase{"fpfh_pcl", 0.9},
+                                           MatchCase{"fpfh_open3d", 0.9}, MatchCase{"shot", 0.8},
+                                           MatchCase{"shot_color", 0.8}, MatchCase{"usc", 0.85},
+                                           MatchCase{"spin_image", 0.9}),
                          [](const auto& info) { return std::string(info.param.name); });
 
 // Estimated normals (the cloud has none) are oriented towards the origin, so the copy is only
@@ -153,14 +154,15 @@ TEST(DescriptorEstimatedNormals, RotatedCopyMatches) {
     }
 }
 
-const char* const kAll[] = {"fpfh", "fpfh_open3d", "shot", "shot_color", "usc", "spin_image"};
+const char* const kAll[] = {"fpfh",       "fpfh_pcl", "fpfh_open3d", "shot",
+                            "shot_color", "usc",      "spin_image"};
 
 TEST(DescriptorDims, OneRowPerKeypointOfTheDocumentedDim) {
     const Cloud c = structured_cloud(true);
     const Keypoints kp = every_nth(c, 500);
-    const std::map<std::string, int> dims = {{"fpfh", 33},  {"fpfh_open3d", 33},
-                                             {"shot", 352}, {"shot_color", 1344},
-                                             {"usc", 1960}, {"spin_image", 153}};
+    const std::map<std::string, int> dims = {
+        {"fpfh", 33},         {"fpfh_pcl", 33}, {"fpfh_open3d", 33}, {"shot", 352},
+        {"shot_color", 1344}, {"usc", 1960},    {"spin_image", 153}};
     for (const char* name : kAll) {
         const Features f = describe(name, c, kp);
         EXPECT_EQ(f.descriptor, name);
@@ -259,7 +261,7 @@ TEST(FpfhOpen3d, EqualsPclFpfhPlusOwnSpfh) {
     const Keypoints kp = every_nth(c, 100);
     json p = test_params("fpfh_open3d");
     p["max_nn"] = 1000;  // more than the ~100 points within radius_m
-    const Features o3d = describe("fpfh_open3d", c, kp, 1, p), pcl = describe("fpfh", c, kp);
+    const Features o3d = describe("fpfh_open3d", c, kp, 1, p), pcl = describe("fpfh_pcl", c, kp);
     double worst_neg = 0, worst_sum = 0;
     for (size_t i = 0; i < kp.size(); ++i) {
         ASSERT_TRUE(row_finite(o3d, i) && row_finite(pcl, i)) << i;

@@ -23,26 +23,9 @@
 
 #include "core/params.hpp"
 #include "core/types.hpp"
+#include "methods/descriptors/describe_util.hpp"
 
 namespace pcb {
-
-/// The `normal_radius_m` parameter every normal-using descriptor declares.
-inline ParamSpec normal_radius_param() {
-    return param("normal_radius_m", 0.1, positive(),
-                 "radius of the normal estimation (PCL NormalEstimationOMP), used only when the "
-                 "cloud has no normals",
-                 "m");
-}
-
-/// Throws pcb::Error "<method>: ..." for an empty cloud, a partly filled field or keypoint
-/// vectors of different lengths, or a source_index out of range.
-void check_describe_input(const std::string& method, const Cloud& cloud, const Keypoints& kp);
-
-/// normals_for(cloud, {normal_radius_m}, threads) scaled to unit length; a zero or non-finite
-/// normal becomes NaN (undefined).
-std::vector<Vec3f> unit_normals(const Cloud& cloud, double normal_radius_m, int threads);
-
-bool is_finite(const Vec3f& v);
 
 /// The search surface (see the conventions above).
 struct Surface {
@@ -64,9 +47,6 @@ std::vector<int64_t> keypoint_surface_index(const Surface& surface, const Keypoi
 /// Number of surface points within radius_m of `p` (the point itself included, as in PCL).
 int count_within(const Surface& surface, const Vec3f& p, double radius_m);
 
-/// A Features of `rows` NaN rows.
-Features nan_features(const std::string& method, int dim, size_t rows);
-
 /// The positions of the keypoints listed in `which` (the PCL input cloud of a describer).
 pcl::PointCloud<pcl::PointXYZ>::Ptr keypoint_cloud(const Keypoints& kp,
                                                    const std::vector<size_t>& which);
@@ -85,13 +65,5 @@ void copy_rows(const pcl::PointCloud<PointOut>& pc, const std::vector<size_t>& w
         for (size_t d = 0; d < dim; ++d) dst[d] = src[d];
     }
 }
-
-/// Sets to NaN every row whose values are all zero: a histogram with nothing in it (FPFH of a
-/// point with no neighbour but itself, which PCL and Open3D return as zeros).
-void nan_zero_rows(Features& out);
-
-/// Sets to NaN every row holding a non-finite value, so that partly defined rows never reach
-/// matching.
-void nan_incomplete_rows(Features& out);
 
 }  // namespace pcb

@@ -1,23 +1,58 @@
-// fpfh: PCL FPFHEstimationOMP (Rusu et al., ICRA 2009), 33 bins (11 per angle f1, f2, f3).
-// Described at the keypoint positions over the search surface (descriptor_common.hpp): PCL
-// computes the SPFH of every surface point within radius_m of a keypoint, then the FPFH as their
-// 1/d^2-weighted sum (PCL leaves out the query's own SPFH; each 11-bin part sums to 100).
-// A keypoint with no surface neighbour within radius_m but itself gets zeros from PCL (its
-// normalisation skips empty parts): returned as a NaN row, as one with no neighbour at all.
-// Each SPFH and each FPFH is computed independently: the result does not depend on threads.
-#include <pcl/features/fpfh_omp.h>
-
-#include <algorithm>
+// fpfh: our FPFH kernel (kernels/fpfh/fpfh_kernel.hpp), PCL 1.13's definition (FPFHEstimationOMP,
+// Rusu et al., ICRA 2009): 33 bins, 11 per angle f1, f2, f3, described at the keypoint positions
+// over the search surface (descriptor_common.hpp's conventions: the finite input points with a
+// defined normal). PCL's own is `fpfh_pcl`, the peer; they agree to float rounding of the sums
+// (tests/test_fpfh.cpp, benchmarks/bench_fpfh.cpp).
+//
+// SPFHs are shared: the SPFH of a surface point is a function of the surface and the radius only,
+// so the SPFHs of one surface (the same points and normals, bit for bit) at one radius are kept
+// in a process-wide memo and each is computed once for every run that describes that surface
+// (every detector's keypoints on one view). The result is the same with or without the memo, and
+// does not depend on threads (integer bin counts).
+#include <cstring>
+#include <memory>
 #include <string>
 
 #include "core/error.hpp"
+#include "core/memo.hpp"
 #include "core/registry.hpp"
-#include "methods/descriptors/descriptor_common.hpp"
+#include "kernels/fpfh/fpfh_kernel.hpp"
+#include "methods/descriptors/describe_util.hpp"
 
 namespace pcb {
 namespace {
 
-constexpr int kDim = 33;
+// 128 bits over the bytes of the surface (two multiply-rotate lanes over 64-bit words): the memo
+// key. Not cryptographic; the inputs are not adversarial.
+std::string surface_key(const std::vector<Vec3f>& pts, const std::vector<Vec3f>& nrm, double r) {
+    uint64_t h1 = 0x9e3779b97f4a7c15ull, h2 = 0xc2b2ae3d27d4eb4full;
+    auto mix = [&](const void* data, size_t bytes) {
+        const auto* p = static_cast<const unsigned char*>(data);
+        size_t i = 0;
+        for (; i + 8 <= bytes; i += 8) {
+            uint64_t w;
+            std::memcpy(&w, p + i, 8);
+            h1 = (h1 ^ w) * 0x87c37b91114253d5ull;
+            h1 = (h1 << 31) | (h1 >> 33);
+            h2 = (h2 + w) * 0x4cf5ad432745937full;
+            h2 ^= h2 >> 29;
+        }
+        for (; i < bytes; ++i) h1 = (h1 ^ p[i]) * 0x100000001b3ull, h2 = (h2 + p[i]) * 31;
+    };
+    const uint64_t n = pts.size();
+    mix(&n, sizeof n);
+    mix(&r, sizeof r);
+    mix(pts.data(), pts.size() * sizeof(Vec3f));
+    mix(nrm.data(), nrm.size() * sizeof(Vec3f));
+    return std::to_string(h1) + ":" + std::to_string(h2) + ":" + std::to_string(n);
+}
+
+using TablePtr = std::shared_ptr<fpfh::SpfhTable>;
+
+Memo<std::string, TablePtr>& tables() {
+    static Memo<std::string, TablePtr> memo(6);  // a pair's two views, a few pairs in flight
+    return memo;
+}
 
 struct Fpfh final : Descriptor {
     double radius_m, normal_radius_m;
@@ -26,33 +61,55 @@ struct Fpfh final : Descriptor {
 
     Features describe(const Cloud& cloud, const Keypoints& kp, Context& ctx) const override {
         check_describe_input("fpfh", cloud, kp);
-        Features out = nan_features("fpfh", kDim, kp.size());
+        Features out = nan_features("fpfh", fpfh::kDim, kp.size());
         if (kp.size() == 0) return out;
         const auto normals = unit_normals(cloud, normal_radius_m, ctx.threads);
-        const Surface surface = make_surface(cloud, &normals);
-        const auto which = described_keypoints(keypoint_surface_index(surface, kp));
+        // The search surface and each input point's place on it.
+        std::vector<Vec3f> pts, nrm;
+        std::vector<int64_t> of_input(cloud.size(), -1);
+        for (size_t i = 0; i < cloud.size(); ++i) {
+            if (!is_finite(cloud.points[i]) || !is_finite(normals[i])) continue;
+            of_input[i] = static_cast<int64_t>(pts.size());
+            pts.push_back(cloud.points[i]);
+            nrm.push_back(normals[i]);
+        }
+        if (pts.empty()) return out;
+        // Keypoints described: a finite position whose source point (or, for source_index -1,
+        // the nearest surface point) has a defined normal.
+        std::vector<size_t> which;
+        for (size_t k = 0; k < kp.size(); ++k) {
+            if (!is_finite(kp.points[k])) continue;
+            const int64_t src = kp.source_index[k];
+            if (src >= 0 && of_input[static_cast<size_t>(src)] < 0) continue;
+            which.push_back(k);  // source_index -1: the nearest surface point has a normal
+        }
         if (which.empty()) return out;
+        std::vector<Vec3f> queries;
+        queries.reserve(which.size());
+        for (const size_t k : which) queries.push_back(kp.points[k]);
 
-        pcl::FPFHEstimationOMP<pcl::PointXYZ, pcl::Normal, pcl::FPFHSignature33> est(
-            static_cast<unsigned>(std::max(1, ctx.threads)));
-        est.setInputCloud(keypoint_cloud(kp, which));
-        est.setSearchSurface(surface.xyz);
-        est.setInputNormals(surface.normals);
-        est.setSearchMethod(surface.tree);
-        est.setRadiusSearch(radius_m);
-        pcl::PointCloud<pcl::FPFHSignature33> pc;
-        est.compute(pc);
-        if (pc.size() != which.size()) throw Error("fpfh: PCL FPFHEstimationOMP failed");
-        copy_rows(
-            pc, which, [](const pcl::FPFHSignature33& s) { return s.histogram; }, out);
-        nan_zero_rows(out);  // PCL leaves zeros (not NaN) when no neighbour but itself
+        const TablePtr table = *tables().get(surface_key(pts, nrm, radius_m), [&] {
+            return std::make_shared<fpfh::SpfhTable>(pts, nrm, radius_m);
+        });
+        std::vector<float> rows;
+        {
+            std::lock_guard<std::mutex> lock(table->mutex());
+            rows = fpfh::describe(*table, queries, ctx.threads);
+        }
+        for (size_t j = 0; j < which.size(); ++j)
+            std::copy(rows.begin() + static_cast<std::ptrdiff_t>(j * fpfh::kDim),
+                      rows.begin() + static_cast<std::ptrdiff_t>((j + 1) * fpfh::kDim),
+                      out.data.begin() + static_cast<std::ptrdiff_t>(which[j] * fpfh::kDim));
+        nan_zero_rows(out);  // no neighbour but itself: zeros, as PCL's
         nan_incomplete_rows(out);
         return out;
     }
 };
 
 PCB_REGISTER_DESCRIPTOR(
-    "fpfh", Fpfh, 1, "PCL FPFHEstimationOMP: 33-bin Fast Point Feature Histogram at each keypoint",
+    "fpfh", Fpfh, 2,
+    "our FPFH kernel (PCL's definition, SPFHs shared between runs on one surface): 33-bin Fast "
+    "Point Feature Histogram at each keypoint",
     param("radius_m", 0.25, positive(), "feature radius: neighbours whose SPFH enter the FPFH",
           "m"),
     normal_radius_param());

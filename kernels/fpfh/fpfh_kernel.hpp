@@ -1,0 +1,141 @@
+// Our FPFH kernel (Rusu et al., ICRA 2009) with PCL 1.13's definition (FPFHEstimationOMP):
+// - neighbours of a point: the surface points whose float squared distance, summed x, y, z in
+//   that order as FLANN's L2_Simple does, is < float(r^2) (FLANN's strict radius test); the
+//   point itself is one of them;
+// - SPFH(p): for each neighbour q != p (by index) PCL's computePairFeatures (Darboux frame of the
+//   pair, source chosen by acos|n.d|; f1 = atan2(w.n2, u.n2), f2 = v.n2, f3 = u.d/|d|), binned
+//   11 per feature with PCL's formulas (f1: floor(11 (f1 + pi) / 2pi), f2, f3: floor(11 (f + 1)
+//   / 2), clamped), each bin holding 100 / (|N(p)| - 1) per pair; a pair with coincident points or
+//   a zero d x u counts in |N(p)| but in no bin;
+// - FPFH(k): sum over the neighbours q of k with a non-zero distance of SPFH(q) / d^2(k, q), each
+//   11-bin part scaled to sum to 100 (a part with sum 0 stays 0).
+// The speed comes from a uniform grid (cell r/2, points sorted by cell so that a z run of cells is
+// one contiguous range, no neighbour list built or sorted), each unordered pair's features
+// computed once for both of its points when both need an SPFH (the features are the same both
+// ways, bit for bit, away from an acos tie), a vectorised pair loop (five dot products, one
+// polynomial atan2, no acos; PCL's own maths for the pairs it cannot bin with certainty, see
+// fpfh_kernel.cpp), integer bin counts (the result does not depend on threads or order), and SPFHs
+// kept between calls on the same surface (SpfhTable).
+// PCL-free: methods/descriptors/fpfh.cpp is the adapter; fpfh_pcl.cpp is PCL's, the peer.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <vector>
+
+#include "core/types.hpp"
+
+namespace pcb::fpfh {
+
+constexpr int kBins = 11;
+constexpr int kDim = 3 * kBins;
+
+/// The uniform grid over a surface: points and normals in cell order (structure of arrays).
+struct Grid {
+    std::vector<float> x, y, z, nx, ny, nz;
+    std::vector<uint32_t> original;  // surface index of each sorted point
+    std::vector<uint32_t> start;     // first sorted point of each cell; size cells + 1
+    double r = 0.0, h = 0.0;         // radius and cell size
+    float r2 = 0.0f;                 // float(r * r), PCL's radius test
+    double min[3] = {0, 0, 0};
+    int64_t dims[3] = {0, 0, 0};
+    int reach = 1;  // cells searched on each side of the query's cell
+    size_t size() const { return x.size(); }
+    /// Calls fn(lo, hi) for every contiguous range of sorted points that may lie within r of q
+    /// (a superset of the neighbours; each point in at most one range).
+    template <class F>
+    void for_ranges(float qx, float qy, float qz, const F& fn) const;
+};
+
+Grid make_grid(const std::vector<Vec3f>& points, const std::vector<Vec3f>& normals, double r);
+
+/// SPFH rows of one surface at one radius, made on demand and kept: calls that describe the same
+/// surface (every detector's keypoints on one view) compute each point's SPFH once.
+class SpfhTable {
+public:
+    SpfhTable(const std::vector<Vec3f>& points, const std::vector<Vec3f>& normals, double r);
+    const Grid& grid() const { return grid_; }
+    /// Makes the rows of the sorted points in `needed` (ascending, unique) that are missing.
+    void ensure(const std::vector<uint32_t>& needed, int threads);
+    /// The 33 values of sorted point i (valid after ensure).
+    const float* row(uint32_t i) const { return spfh_.data() + size_t{i} * kDim; }
+    size_t computed() const { return computed_; }  // rows made so far
+    size_t pairs() const { return pairs_; }        // pair features computed so far
+    size_t bytes() const;
+    std::mutex& mutex() { return mutex_; }  // held by a caller around ensure() + reads
+
+private:
+    Grid grid_;
+    std::vector<float> spfh_;
+    std::vector<uint8_t> done_;
+    size_t computed_ = 0, pairs_ = 0;
+    std::mutex mutex_;
+};
+
+/// FPFH (33 values per row) of each query position over the table's surface, making the SPFHs it
+/// needs. A query with no surface point within r gets a NaN row; one whose only neighbours are at
+/// distance 0 gets zeros (PCL's behaviour; the adapter turns both into NaN).
+std::vector<float> describe(SpfhTable& table, const std::vector<Vec3f>& queries, int threads);
+
+/// PCL's computePairFeatures, verbatim maths in float (the exact path and the tests' twin).
+/// Returns false for a degenerate pair (coincident points or d x u = 0).
+bool pair_features(const float p1[3], const float n1[3], const float p2[3], const float n2[3],
+                   float& f1, float& f2, float& f3);
+
+/// PCL's binning of one pair's features: bin of f1 (0..10), f2 (11..21) and f3 (22..32).
+void pair_bins(float f1, float f2, float f3, int bins[3]);
+
+namespace detail {  // the fast pair loop, exposed for its tests
+constexpr uint32_t kExact = 1u << 31, kOut = 1u << 30;
+/// atan2(y, x) by a polynomial, to about 1e-5 rad.
+float fast_atan2(float y, float x);
+/// For each candidate (bx[i], ..., bnz[i]) of source (p, n): kOut when not within float r2 of p,
+/// kExact when the fast decisions are not certain, else the three bins b1 | b2 << 8 | b3 << 16
+/// that pair_features + pair_bins give (p = P1).
+void pair_codes(const float p[3], const float n[3], float r2, size_t m, const float* bx,
+                const float* by, const float* bz, const float* bnx, const float* bny,
+                const float* bnz, uint32_t* code);
+}  // namespace detail
+
+template <class F>
+void Grid::for_ranges(float qx, float qy, float qz, const F& fn) const {
+    if (x.empty()) return;
+    const double q[3] = {qx, qy, qz};
+    // Pruning by the distance to a cell's box, widened so that no point passing the float test
+    // is lost to rounding (the box is where the point's cell index says, up to float error).
+    const double rr = r * (1.0 + 1e-5) + 1e-6;
+    int64_t c[3];
+    for (int a = 0; a < 3; ++a) {
+        const double t = (q[a] - min[a]) / h;
+        c[a] = static_cast<int64_t>(std::floor(std::min(1e12, std::max(-1e12, t))));
+    }
+    auto gap = [&](int a, int64_t i) {  // distance along axis a from q to cell slab i
+        const double lo = min[a] + static_cast<double>(i) * h, hi = lo + h;
+        return q[a] < lo ? lo - q[a] : q[a] > hi ? q[a] - hi : 0.0;
+    };
+    const int64_t x0 = std::max<int64_t>(0, c[0] - reach), x1 = std::min(dims[0] - 1, c[0] + reach);
+    const int64_t y0 = std::max<int64_t>(0, c[1] - reach), y1 = std::min(dims[1] - 1, c[1] + reach);
+    for (int64_t ix = x0; ix <= x1; ++ix) {
+        const double gx = gap(0, ix);
+        if (gx > rr) continue;
+        for (int64_t iy = y0; iy <= y1; ++iy) {
+            const double gy = gap(1, iy), rest = rr * rr - gx * gx - gy * gy;
+            if (rest < 0) continue;
+            const double zr = std::sqrt(rest);
+            const double zlo = std::max(-1.0, std::floor((q[2] - zr - min[2]) / h)),
+                         zhi = std::min(1e15, std::floor((q[2] + zr - min[2]) / h));
+            const int64_t z0 = std::max({int64_t{0}, c[2] - reach, static_cast<int64_t>(zlo)});
+            const int64_t z1 = std::min({dims[2] - 1, c[2] + reach, static_cast<int64_t>(zhi)});
+            if (z0 > z1) continue;
+            const int64_t base = (ix * dims[1] + iy) * dims[2];
+            const uint32_t lo = start[static_cast<size_t>(base + z0)],
+                           hi = start[static_cast<size_t>(base + z1 + 1)];
+            if (lo < hi) fn(lo, hi);
+        }
+    }
+}
+
+}  // namespace pcb::fpfh
