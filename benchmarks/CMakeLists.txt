@@ -40,3 +40,6 @@ target_link_libraries(bench_upsampling PRIVATE pcb_objects benchmark::benchmark)
 
 add_executable(bench_report bench_report.cpp)
 target_link_libraries(bench_report PRIVATE pcb_objects benchmark::benchmark)
+
+add_executable(bench_iss bench_iss.cpp)
+target_link_libraries(bench_iss PRIVATE pcb_objects benchmark::benchmark OpenMP::OpenMP_CXX)

@@ -4,6 +4,7 @@
 // responses are finite, results do not depend on threads, errors name the method.
 #include <gtest/gtest.h>
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -148,6 +149,91 @@ TEST(IssKeypoints, PclAndOpen3dAgreeOnACube) {
     // The response is the saliency l3 of a salient point: positive.
     for (const auto r : pcl_kp.response) EXPECT_GT(r, 0.f);
     for (const auto r : o3d_kp.response) EXPECT_GT(r, 0.f);
+}
+
+// ISS from scratch: brute-force neighbourhoods (float squared distance below the float squared
+// radius, as FLANN's radius search), the scatter matrix about the point summed in index order,
+// PCL's eigenvalue tests and non-max suppression. Returns (index, l3) of the keypoints.
+std::vector<std::pair<size_t, double>> iss_brute(const Cloud& c, double salient, double non_max,
+                                                 double g21, double g32, size_t min_nn) {
+    const size_t n = c.size();
+    auto within = [&](size_t i, double r) {
+        std::vector<size_t> out;
+        const auto r2 = static_cast<float>(r * r);
+        for (size_t j = 0; j < n; ++j)
+            if ((c.points[j] - c.points[i]).squaredNorm() < r2) out.push_back(j);
+        return out;
+    };
+    std::vector<double> sal(n, 0.0);
+    for (size_t i = 0; i < n; ++i) {
+        const auto nn = within(i, salient);
+        if (nn.size() < min_nn) continue;
+        Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+        const Vec3d p = c.points[i].cast<double>();
+        for (const size_t j : nn) {
+            const Vec3d d = c.points[j].cast<double>() - p;
+            cov += d * d.transpose();
+        }
+        const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov, Eigen::EigenvaluesOnly);
+        const double e1 = es.eigenvalues()[2], e2 = es.eigenvalues()[1], e3 = es.eigenvalues()[0];
+        if (e3 >= 0.0 && e2 / e1 < g21 && e3 / e2 < g32) sal[i] = e3;
+    }
+    std::vector<std::pair<size_t, double>> kp;
+    for (size_t i = 0; i < n; ++i) {
+        if (!(sal[i] > 0.0)) continue;
+        const auto nn = within(i, non_max);
+        if (nn.size() < min_nn) continue;
+        bool is_max = true;
+        for (const size_t j : nn) is_max = is_max && !(sal[i] < sal[j]);
+        if (is_max) kp.emplace_back(i, sal[i]);
+    }
+    return kp;
+}
+
+// A cube with 2 mm noise: flat faces (no keypoint), corners and edges (keypoints).
+Cloud noisy_cube(size_t n, uint64_t seed) {
+    Cloud c = cube_surface(n, Vec3f(-0.4f, 0.1f, 1.f), 0.8f, seed);
+    std::mt19937_64 rng(seed + 1);
+    for (auto& p : c.points)
+        p += 0.002f * Vec3f(static_cast<float>(uniform01(rng) - 0.5),
+                            static_cast<float>(uniform01(rng) - 0.5),
+                            static_cast<float>(uniform01(rng) - 0.5));
+    return c;
+}
+
+TEST(IssKeypoints, MatchesABruteForceIss) {
+    const Cloud cube = noisy_cube(4000, 3);
+    const json params = {{"salient_radius_m", 0.12},
+                         {"non_max_radius_m", 0.08},
+                         {"gamma_21", 0.9},
+                         {"gamma_32", 0.9},
+                         {"min_neighbors", 5}};
+    const auto want = iss_brute(cube, 0.12, 0.08, 0.9, 0.9, 5);
+    ASSERT_GE(want.size(), 8u);
+    for (const int threads : {1, 2, 3}) {
+        SCOPED_TRACE(threads);
+        const Keypoints kp = run("iss", params, cube, threads);
+        ASSERT_EQ(kp.size(), want.size());
+        for (size_t k = 0; k < want.size(); ++k) {
+            EXPECT_EQ(kp.source_index[k], static_cast<int64_t>(want[k].first));
+            EXPECT_NEAR(kp.response[k], want[k].second, 1e-6 * want[k].second);
+        }
+    }
+}
+
+TEST(IssKeypoints, ThreadsGiveIdenticalKeypoints) {
+    const Cloud cube = noisy_cube(30000, 5);
+    const json params = {{"salient_radius_m", 0.05}, {"non_max_radius_m", 0.04}};
+    const Keypoints one = run("iss", params, cube, 1);
+    ASSERT_GE(one.size(), 8u);
+    for (const int threads : {2, 3}) {
+        const Keypoints k = run("iss", params, cube, threads);
+        ASSERT_EQ(k.size(), one.size()) << threads;
+        EXPECT_EQ(k.source_index, one.source_index) << threads;
+        EXPECT_EQ(k.points, one.points) << threads;
+        // Bitwise: float == on every response.
+        EXPECT_EQ(k.response, one.response) << threads;
+    }
 }
 
 TEST(IssKeypoints, Open3dAutoRadiiRun) {

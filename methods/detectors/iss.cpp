@@ -9,9 +9,11 @@
 // PCL's own detection loop (impl/iss_3d.hpp) is replaced by a port of it, because in 1.13 a
 // point whose smallest eigenvalue rounds below zero (common on planes) leaves its ratios
 // uninitialised (new double[] is read unset), and its per-thread scratch makes results depend
-// on the thread count. The port skips such points (not salient) and is otherwise PCL's maths,
-// in index order, single-threaded: ctx.threads is not used. Boundary removal (PCL's
-// border_radius) is not offered (PCL's default, 0, disables it).
+// on the thread count. The port skips such points (not salient) and is otherwise PCL's maths.
+// It runs in two passes over contiguous index ranges on ctx.threads threads (saliencies, then
+// non-max suppression on the final saliencies); every point's numbers come from its own
+// neighbour search and summation, so the output does not depend on the thread count. Boundary
+// removal (PCL's border_radius) is not offered (PCL's default, 0, disables it).
 #include <pcl/keypoints/iss_3d.h>
 
 #include <Eigen/Eigenvalues>
@@ -19,6 +21,7 @@
 
 #include "core/convert_pcl.hpp"
 #include "core/error.hpp"
+#include "core/parallel.hpp"
 #include "core/registry.hpp"
 #include "methods/detectors/keypoint_util.hpp"
 
@@ -29,35 +32,46 @@ class IssPort final : public pcl::ISSKeypoint3D<pcl::PointXYZ, pcl::PointXYZ> {
 public:
     std::vector<double> saliency;  // l3 of salient points, else 0
     pcl::Indices found;            // keypoints, ascending
+    int threads = 1;
 
 protected:
     void detectKeypoints(PointCloudOut& output) override {
-        const int n = static_cast<int>(input_->size());
-        saliency.assign(static_cast<size_t>(n), 0.0);
+        const size_t n = input_->size();
+        saliency.assign(n, 0.0);
         found.clear();
-        for (int i = 0; i < n; ++i) {
-            Eigen::Matrix3d cov;
-            getScatterMatrix(i, cov);
-            const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(cov,
-                                                                        Eigen::EigenvaluesOnly);
-            const double e1 = solver.eigenvalues()[2], e2 = solver.eigenvalues()[1],
-                         e3 = solver.eigenvalues()[0];
-            if (!std::isfinite(e1) || !std::isfinite(e2) || !std::isfinite(e3) || e3 < 0.0)
-                continue;
-            // A zero matrix gives 0/0 = NaN ratios, which fail both tests (as in PCL).
-            if (e2 / e1 < gamma_21_ && e3 / e2 < gamma_32_) saliency[static_cast<size_t>(i)] = e3;
-        }
-        pcl::Indices nn;
-        std::vector<float> sq_dist;
-        for (int i = 0; i < n; ++i) {
-            const double s = saliency[static_cast<size_t>(i)];
-            if (!(s > 0.0)) continue;
-            searchForNeighbors(i, non_max_radius_, nn, sq_dist);
-            if (static_cast<int>(nn.size()) < min_neighbors_) continue;
-            bool is_max = true;
-            for (const auto j : nn) is_max = is_max && !(s < saliency[static_cast<size_t>(j)]);
-            if (is_max) found.push_back(i);
-        }
+        const int parts = threads_for(n, threads, 256);
+        // Pass 1: every point's saliency, each from its own neighbourhood (no shared scratch).
+        parallel_ranges(n, parts, [&](size_t lo, size_t hi, size_t) {
+            for (size_t i = lo; i < hi; ++i) {
+                Eigen::Matrix3d cov;
+                getScatterMatrix(static_cast<int>(i), cov);
+                const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(cov,
+                                                                            Eigen::EigenvaluesOnly);
+                const double e1 = solver.eigenvalues()[2], e2 = solver.eigenvalues()[1],
+                             e3 = solver.eigenvalues()[0];
+                if (!std::isfinite(e1) || !std::isfinite(e2) || !std::isfinite(e3) || e3 < 0.0)
+                    continue;
+                // A zero matrix gives 0/0 = NaN ratios, which fail both tests (as in PCL).
+                if (e2 / e1 < gamma_21_ && e3 / e2 < gamma_32_) saliency[i] = e3;
+            }
+        });
+        // Pass 2 reads the final saliencies; each range keeps its maxima, joined in range order
+        // (ascending, as single-threaded).
+        std::vector<pcl::Indices> part_found(static_cast<size_t>(parts));
+        parallel_ranges(n, parts, [&](size_t lo, size_t hi, size_t part) {
+            pcl::Indices nn;
+            std::vector<float> sq_dist;
+            for (size_t i = lo; i < hi; ++i) {
+                const double s = saliency[i];
+                if (!(s > 0.0)) continue;
+                searchForNeighbors(static_cast<pcl::index_t>(i), non_max_radius_, nn, sq_dist);
+                if (static_cast<int>(nn.size()) < min_neighbors_) continue;
+                bool is_max = true;
+                for (const auto j : nn) is_max = is_max && !(s < saliency[static_cast<size_t>(j)]);
+                if (is_max) part_found[part].push_back(static_cast<pcl::index_t>(i));
+            }
+        });
+        for (const auto& f : part_found) found.insert(found.end(), f.begin(), f.end());
         output.clear();
         for (const auto i : found) output.push_back((*input_)[static_cast<size_t>(i)]);
     }
@@ -66,7 +80,7 @@ protected:
 struct Iss final : Detector, keypoints::IssParams {
     explicit Iss(const Params& p) : IssParams(p) {}
 
-    Keypoints detect(const Cloud& input, Context&) const override {
+    Keypoints detect(const Cloud& input, Context& ctx) const override {
         const keypoints::FinitePart part = keypoints::finite_part(input, "iss");
         IssPort iss;
         iss.setInputCloud(to_pcl_xyz(part.cloud));
@@ -76,7 +90,8 @@ struct Iss final : Detector, keypoints::IssParams {
         iss.setThreshold21(gamma_21);
         iss.setThreshold32(gamma_32);
         iss.setMinNeighbors(static_cast<int>(min_neighbors));
-        iss.setNumberOfThreads(1);
+        iss.setNumberOfThreads(1);  // PCL's own loop is replaced; ours splits over ctx.threads
+        iss.threads = ctx.threads;
         pcl::PointCloud<pcl::PointXYZ> out;
         iss.compute(out);
         std::vector<int64_t> indices;
