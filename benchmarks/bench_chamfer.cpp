@@ -1,14 +1,12 @@
-// Chamfer (chamfer_l1_avg) + F-score@0.01 from both directional NN distances: ours (exact 1-NN
-// on uniform grids, core/nn_grid.cpp, through metrics/cache.hpp two_way_distances) beside
-// Open3D's ComputePointCloudDistance run both ways, at equal thread counts (Open3D through
-// OpenMP), and the k-d tree path ours replaced. Points: two independent uniform
+// Chamfer (chamfer_l1_avg) + F-score@0.01 from both directional NN distances: ours (nanoflann
+// k-d tree, metrics/cache.hpp two_way_distances) beside Open3D's ComputePointCloudDistance run
+// both ways, at equal thread counts (Open3D through OpenMP). Points: two independent uniform
 // samples of CGAL's bunny00, N vs N.
 #include <benchmark/benchmark.h>
 #include <omp.h>
 #include <open3d/geometry/PointCloud.h>
 
 #include "benchmarks/bench_util.hpp"
-#include "core/knn.hpp"
 #include "metrics/cache.hpp"
 
 namespace {
@@ -39,22 +37,6 @@ void BM_ChamferFscore_Ours(benchmark::State& state) {
     state.counters["fscore"] = r.second;
 }
 
-// The k-d tree path two_way_distances took before the grids (and still takes as its fallback):
-// nanoflann trees over both sets, Morton-ordered queries.
-void BM_ChamferFscore_KdTree(benchmark::State& state) {
-    const auto n = static_cast<size_t>(state.range(0));
-    const pcb::Cloud &p = sample(n, 1), &g = sample(n, 2);
-    const int threads = static_cast<int>(state.range(1));
-    std::pair<double, double> r;
-    for (auto _ : state) {
-        const pcb::KdTree gt(g.points), pt(p.points);
-        r = chamfer_fscore(pcb::nn_distances(p.points, gt, threads, &pt),
-                           pcb::nn_distances(g.points, pt, threads, &gt), 0.01);
-    }
-    state.counters["chamfer"] = r.first;
-    state.counters["fscore"] = r.second;
-}
-
 void BM_ChamferFscore_Open3d(benchmark::State& state) {
     const auto n = static_cast<size_t>(state.range(0));
     open3d::geometry::PointCloud p, g;
@@ -71,21 +53,11 @@ void BM_ChamferFscore_Open3d(benchmark::State& state) {
     state.counters["fscore"] = r.second;
 }
 
-BENCHMARK(BM_ChamferFscore_Ours)
-    ->Args({1000000, 1})
-    ->Args({1000000, 2})
-    ->Unit(benchmark::kSecond)
-    ->UseRealTime();
-BENCHMARK(BM_ChamferFscore_KdTree)
-    ->Args({1000000, 1})
-    ->Args({1000000, 2})
-    ->Unit(benchmark::kSecond)
-    ->UseRealTime();
+BENCHMARK(BM_ChamferFscore_Ours)->Args({1000000, 1})->Args({1000000, 2})->Unit(benchmark::kSecond);
 BENCHMARK(BM_ChamferFscore_Open3d)
     ->Args({1000000, 1})
     ->Args({1000000, 2})
-    ->Unit(benchmark::kSecond)
-    ->UseRealTime();
+    ->Unit(benchmark::kSecond);
 
 }  // namespace
 

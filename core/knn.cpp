@@ -145,10 +145,6 @@ std::vector<size_t> KdTree::within(const Vec3f& q, double r) const {
 
 const std::vector<uint32_t>& KdTree::curve_order() const { return impl_->perm; }
 
-std::vector<uint32_t> curve_order_of(const std::vector<Vec3f>& points) {
-    return morton_order(points);
-}
-
 std::vector<double> nn_distances(const std::vector<Vec3f>& queries, const KdTree& target,
                                  int threads, const KdTree* queries_tree) {
     std::vector<double> out(queries.size());

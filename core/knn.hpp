@@ -36,9 +36,6 @@ private:
     std::unique_ptr<Impl> impl_;
 };
 
-/// The order of `points` along the Morton curve that KdTree(points).curve_order() returns.
-std::vector<uint32_t> curve_order_of(const std::vector<Vec3f>& points);
-
 /// For every query point, the Euclidean distance (double) to its nearest point in `target`.
 /// Parallel over `threads` threads; the result does not depend on the thread count.
 /// `queries_tree`, a tree over the same `queries`, saves sorting them again.

@@ -3,7 +3,7 @@
 #include <thread>
 
 #include "core/error.hpp"
-#include "core/nn_grid.hpp"
+#include "core/knn.hpp"
 
 namespace pcb {
 
@@ -30,7 +30,17 @@ std::shared_ptr<const TwoWayDistances> two_way_distances(const MetricInput& in,
         throw Error(std::string(metric) + ": no ground-truth points G (the dataset gives none)");
     return cached(in, &MetricCache::distances, [&] {
         auto d = std::make_shared<TwoWayDistances>();
-        two_way_nn_distances(in.pred->points, in.gt->points, in.threads, d->p_to_g, d->g_to_p);
+        std::unique_ptr<KdTree> g_tree, p_tree;
+        if (in.threads >= 2) {  // the two indexes are independent: build them side by side
+            std::thread other([&] { g_tree = std::make_unique<KdTree>(in.gt->points); });
+            p_tree = std::make_unique<KdTree>(in.pred->points);
+            other.join();
+        } else {
+            g_tree = std::make_unique<KdTree>(in.gt->points);
+            p_tree = std::make_unique<KdTree>(in.pred->points);
+        }
+        d->p_to_g = nn_distances(in.pred->points, *g_tree, in.threads, p_tree.get());
+        d->g_to_p = nn_distances(in.gt->points, *p_tree, in.threads, g_tree.get());
         return std::shared_ptr<const TwoWayDistances>(d);
     });
 }
