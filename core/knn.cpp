@@ -1,6 +1,7 @@
 #include "core/knn.hpp"
 
 #include <algorithm>
+#include <memory>
 #include <nanoflann.hpp>
 #include <thread>
 
@@ -35,6 +36,8 @@ uint64_t spread_bits(uint64_t x) {
     return x;
 }
 
+constexpr int kTopBits = 16;  // bucket bits of morton_order's first pass
+
 // Indices of pts along a Morton curve (ties by index: deterministic).
 std::vector<uint32_t> morton_order(const std::vector<Vec3f>& pts) {
     Eigen::AlignedBox3f box;
@@ -42,17 +45,28 @@ std::vector<uint32_t> morton_order(const std::vector<Vec3f>& pts) {
     const Vec3f lo = box.min();
     const float extent = std::max(box.sizes().maxCoeff(), 1e-30f);
     const float scale = 2097151.0f / extent;
-    std::vector<std::pair<uint64_t, uint32_t>> keyed(pts.size());
-    for (size_t i = 0; i < pts.size(); ++i) {
+    const size_t n = pts.size();
+    std::unique_ptr<uint64_t[]> code(new uint64_t[n]);
+    std::vector<uint32_t> count((size_t{1} << kTopBits) + 1, 0);
+    for (size_t i = 0; i < n; ++i) {
         const Vec3f q = ((pts[i] - lo) * scale).cwiseMax(0.f).cwiseMin(2097151.f);
-        keyed[i] = {spread_bits(static_cast<uint64_t>(q.x())) |
-                        spread_bits(static_cast<uint64_t>(q.y())) << 1 |
-                        spread_bits(static_cast<uint64_t>(q.z())) << 2,
-                    static_cast<uint32_t>(i)};
+        code[i] = spread_bits(static_cast<uint64_t>(q.x())) |
+                  spread_bits(static_cast<uint64_t>(q.y())) << 1 |
+                  spread_bits(static_cast<uint64_t>(q.z())) << 2;
+        ++count[(code[i] >> (63 - kTopBits)) + 1];
     }
-    std::sort(keyed.begin(), keyed.end());  // (a 16-bit LSD radix sort was 3x slower: cache misses)
-    std::vector<uint32_t> order(pts.size());
-    for (size_t i = 0; i < pts.size(); ++i) order[i] = keyed[i].second;
+    // The (code, index) pairs are distinct, so any sort gives the one order: one counting pass on
+    // the top kTopBits bits of the code (index order kept), then std::sort within each bucket
+    // (about 2x faster than one std::sort; a 16-bit LSD radix sort was 3x slower: cache misses).
+    for (size_t b = 1; b < count.size(); ++b) count[b] += count[b - 1];
+    std::unique_ptr<std::pair<uint64_t, uint32_t>[]> keyed(new std::pair<uint64_t, uint32_t>[n]);
+    std::vector<uint32_t> next(count.begin(), count.end() - 1);
+    for (size_t i = 0; i < n; ++i)
+        keyed[next[code[i] >> (63 - kTopBits)]++] = {code[i], static_cast<uint32_t>(i)};
+    for (size_t b = 0; b + 1 < count.size(); ++b)
+        if (count[b + 1] - count[b] > 1) std::sort(&keyed[count[b]], &keyed[count[b + 1]]);
+    std::vector<uint32_t> order(n);
+    for (size_t i = 0; i < n; ++i) order[i] = keyed[i].second;
     return order;
 }
 
@@ -150,9 +164,29 @@ std::vector<double> nn_distances(const std::vector<Vec3f>& queries, const KdTree
     std::vector<double> out(queries.size());
     // Queries along a Morton curve: consecutive ones share tree nodes (cache) and each starts
     // from the previous answer, a tight first bound. Only the visiting order changes.
-    const std::vector<uint32_t> own =
-        queries_tree ? std::vector<uint32_t>() : morton_order(queries);
-    const std::vector<uint32_t>& order = queries_tree ? queries_tree->curve_order() : own;
+    const size_t n = queries.size();
+    const int parts = threads_for(n, threads, 1024);
+    if (queries_tree) {
+        // Read the queries from their tree's sorted copy and keep answers as the target tree's
+        // sorted indices: the same searches as nearest_from on the same floats (so the same
+        // answers and distances), without random reads of either input or the index maps.
+        const KdTree::Impl& t = *target.impl_;
+        const std::vector<Vec3f>& qs = queries_tree->impl_->sorted;
+        const std::vector<uint32_t>& order = queries_tree->impl_->perm;
+        auto work = [&](size_t begin, size_t end, size_t) {
+            size_t s = begin < end ? t.rank[target.nearest(qs[begin])] : 0;
+            for (size_t k = begin; k < end; ++k) {
+                const Vec3f& q = qs[k];
+                NearestFrom result{(t.sorted[s] - q).squaredNorm(), s};
+                t.tree.findNeighbors(result, q.data(), nanoflann::SearchParams());
+                s = result.best;
+                out[order[k]] = (q.cast<double>() - t.sorted[s].cast<double>()).norm();
+            }
+        };
+        parallel_ranges(n, parts, work);
+        return out;
+    }
+    const std::vector<uint32_t> order = morton_order(queries);
     auto work = [&](size_t begin, size_t end, size_t) {
         size_t j = begin < end ? target.nearest(queries[order[begin]]) : 0;
         for (size_t k = begin; k < end; ++k) {
@@ -161,8 +195,7 @@ std::vector<double> nn_distances(const std::vector<Vec3f>& queries, const KdTree
             out[i] = (queries[i].cast<double>() - target.point(j).cast<double>()).norm();
         }
     };
-    const size_t n = queries.size();
-    parallel_ranges(n, threads_for(n, threads, 1024), work);
+    parallel_ranges(n, parts, work);
     return out;
 }
 

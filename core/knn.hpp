@@ -10,6 +10,10 @@
 
 namespace pcb {
 
+class KdTree;
+std::vector<double> nn_distances(const std::vector<Vec3f>& queries, const KdTree& target,
+                                 int threads, const KdTree* queries_tree);
+
 class KdTree {
 public:
     explicit KdTree(const std::vector<Vec3f>& points);  // keeps a reference: points must outlive
@@ -31,6 +35,8 @@ public:
     const Vec3f& point(size_t i) const { return points_[i]; }
 
 private:
+    friend std::vector<double> nn_distances(const std::vector<Vec3f>&, const KdTree&, int,
+                                            const KdTree*);
     struct Impl;
     const std::vector<Vec3f>& points_;
     std::unique_ptr<Impl> impl_;

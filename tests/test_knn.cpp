@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstring>
 
 #include "core/knn.hpp"
 #include "core/random.hpp"
@@ -51,6 +52,39 @@ TEST_P(KnnSizes, KnnMatchesSortedBruteForce) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Sizes, KnnSizes, ::testing::Values(1, 2, 10, 1000, 20000));
+
+// With a tree over the queries, nn_distances reads them (and keeps answers) in the trees' sorted
+// order: bitwise the values of the path that sorts the queries itself, and brute force's.
+TEST(Knn, QueriesTreeGivesTheSameDistancesBitwise) {
+    for (const size_t n : {size_t{1}, size_t{7}, size_t{3000}, size_t{40000}}) {
+        const auto target = random_points(n, 11), queries = random_points(5000, 12);
+        const KdTree tree(target), qtree(queries);
+        for (const int threads : {1, 2, 3}) {
+            const auto plain = nn_distances(queries, tree, threads);
+            const auto with = nn_distances(queries, tree, threads, &qtree);
+            ASSERT_EQ(plain.size(), with.size());
+            EXPECT_EQ(0, std::memcmp(plain.data(), with.data(), plain.size() * sizeof(double)))
+                << n << " points, " << threads << " threads";
+            for (size_t i = 0; i < queries.size(); i += 97)
+                ASSERT_NEAR(with[i], brute_nearest(target, queries[i]), 1e-6) << "query " << i;
+        }
+    }
+    // Duplicates and exact ties (a lattice against its cell centres).
+    std::vector<Vec3f> lattice, centres;
+    for (int i = 0; i < 12; ++i)
+        for (int j = 0; j < 12; ++j)
+            for (int k = 0; k < 3; ++k) {
+                lattice.emplace_back(0.1f * i, 0.1f * j, 0.1f * k);
+                lattice.emplace_back(0.1f * i, 0.1f * j, 0.1f * k);
+                centres.emplace_back(0.1f * i + 0.05f, 0.1f * j + 0.05f, 0.1f * k + 0.05f);
+            }
+    const KdTree lt(lattice), ct(centres);
+    for (const int threads : {1, 3}) {
+        const auto plain = nn_distances(centres, lt, threads);
+        const auto with = nn_distances(centres, lt, threads, &ct);
+        EXPECT_EQ(0, std::memcmp(plain.data(), with.data(), plain.size() * sizeof(double)));
+    }
+}
 
 TEST(Knn, ThreadCountDoesNotChangeDistances) {
     const auto target = random_points(5000, 4);
