@@ -1,6 +1,6 @@
 // GNG (kernels/gng/gng.hpp) on one room_scan view (640x480 Kinect-like, ~300k points): the
 // paper's configurations with the fast network on one thread (targets: 20000 neurons, lambda
-// 1000, i.e. 2e7 signals, under 10 s and at least 2M signals/s), and fast vs the naive twin
+// 1000, i.e. 2e7 signals, under 5 s and at least 4M signals/s), and fast vs the naive twin
 // (tests/gng_naive.hpp: linear scans, eager decay) at 5000 neurons, lambda 250. Also the grid
 // query alone, and the conformance suite's case: default parameters on 400 points (library
 // call, so without the adapter's clamp to one neuron per point).

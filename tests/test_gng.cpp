@@ -86,7 +86,7 @@ std::vector<Case> cases() {
             {"one_point", {Vec3f(1.f, 2.f, 3.f)}, config(20, 10)},
             {"four_points", lattice(2), config(30, 10, 5)},
             {"sphere", sphere(4000, 3), config(300, 30)},
-            {"cube_volume", cube(3000, 4), config(400, 10)}};  // degrees above LinkList's 6
+            {"cube_volume", cube(3000, 4), config(400, 10)}};  // degree 15: above LinkList's 14
 }
 
 TEST(GngGrid, TwoNearestAreTheLinearScansForEverySignalAndProbe) {

@@ -12,6 +12,7 @@
 #include "kernels/gng/gng_cells.hpp"
 #include "kernels/gng/gng_heap.hpp"
 #include "kernels/gng/gng_links.hpp"
+#include "kernels/gng/gng_modulo.hpp"
 
 namespace pcb {
 namespace {
@@ -91,7 +92,7 @@ TEST(GngCells, MatchTheirModelUnderRandomOperations) {
     }
 }
 
-TEST(GngLinks, GrowBeyondTheInlineSixAndErase) {
+TEST(GngLinks, GrowBeyondTheInlineCapacityAndErase) {
     gng_detail::LinkList links;
     for (uint32_t i = 0; i < 40; ++i) links.push_back({i, 100 + i});
     ASSERT_EQ(links.size(), 40u);
@@ -101,6 +102,44 @@ TEST(GngLinks, GrowBeyondTheInlineSixAndErase) {
     gng_detail::LinkList moved = std::move(links);
     EXPECT_EQ(moved.size(), 39u);
     while (!moved.empty()) moved.erase_at(moved.size() - 1);
+}
+
+// x % d without a division, for divisors of every shape (powers of two, 2^k +- 1, large, input
+// sizes) and dividends at the edges and at random.
+TEST(GngModulo, EqualsTheRemainderOperator) {
+    std::mt19937_64 rng(8);
+    std::vector<uint64_t> divisors = {1,
+                                      2,
+                                      3,
+                                      5,
+                                      7,
+                                      10,
+                                      304496,
+                                      (1u << 20),
+                                      (1u << 20) + 1,
+                                      UINT32_MAX,
+                                      1ull << 32,
+                                      (1ull << 32) + 1,
+                                      1ull << 63,
+                                      (1ull << 63) + 1,
+                                      UINT64_MAX - 1,
+                                      UINT64_MAX};
+    for (int i = 0; i < 200; ++i) divisors.push_back(rng() >> uniform_index(rng, 64) | 1u);
+    for (uint64_t d : divisors) {
+        const gng_detail::ExactModulo mod(d);
+        std::vector<uint64_t> xs = {0,
+                                    1,
+                                    d - 1,
+                                    d,
+                                    d + 1,
+                                    2 * d - 1,
+                                    UINT64_MAX,
+                                    UINT64_MAX - 1,
+                                    UINT64_MAX / d * d,
+                                    UINT64_MAX / d * d - 1};
+        for (int k = 0; k < 2000; ++k) xs.push_back(rng());
+        for (uint64_t x : xs) ASSERT_EQ(mod(x), x % d) << x << " % " << d;
+    }
 }
 
 // The step formulas by hand values (exact in float): w + eps (x - w), (a + b) / 2, |a - b|^2.

@@ -41,17 +41,30 @@ public:
             f(blocks_[b], std::min(left, kLanes));
     }
 
+    struct Where {
+        uint32_t cell, block, lane;
+    };
+    Where where(uint32_t id) const { return where_[id]; }
     void prefetch(uint32_t id) const { __builtin_prefetch(where_.data() + id); }
-    Vec3f position(uint32_t id) const {
-        const Where w = where_[id];
+    void prefetch_cell(uint32_t cell) const { __builtin_prefetch(dir_.data() + cell); }
+    /// The first block of a cell (kNil when empty) and the cell's neuron count.
+    uint32_t first_block(uint32_t cell, uint32_t& count) const {
+        const Dir d = dir_[cell];
+        count = d.count;
+        return d.first;
+    }
+    uint32_t next(uint32_t block) const { return next_[block]; }  // in a chain
+    const Block& block(uint32_t b) const { return blocks_[b]; }
+    Vec3f position(const Where& w) const {
         const Block& b = blocks_[w.block];
         return Vec3f(b.x[w.lane], b.y[w.lane], b.z[w.lane]);
     }
-    void set_position(uint32_t id, const Vec3f& p) {
-        const Where w = where_[id];
+    Vec3f position(uint32_t id) const { return position(where_[id]); }
+    void set_position(const Where& w, const Vec3f& p) {
         Block& b = blocks_[w.block];
         b.x[w.lane] = p.x(), b.y[w.lane] = p.y(), b.z[w.lane] = p.z();
     }
+    void set_position(uint32_t id, const Vec3f& p) { set_position(where_[id], p); }
 
     void add(uint32_t id, uint32_t cell, const Vec3f& p) {
         if (where_.size() <= id) where_.resize(id + 1);
@@ -97,10 +110,6 @@ private:
     struct Dir {
         uint32_t first = kNil, count = 0;
     };
-    struct Where {
-        uint32_t cell, block, lane;
-    };
-
     uint32_t tail(const Dir& d) const {  // the block holding lane count - 1 (kNil when empty)
         uint32_t b = d.first;
         for (uint32_t n = d.count; n > kLanes; n -= kLanes) b = next_[b];

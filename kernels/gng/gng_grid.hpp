@@ -24,8 +24,12 @@
 #include <array>
 #include <cstdint>
 #include <vector>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "core/types.hpp"
+#include "kernels/gng/gng.hpp"
 #include "kernels/gng/gng_cells.hpp"
 
 namespace pcb::gng_detail {
@@ -33,6 +37,22 @@ namespace pcb::gng_detail {
 struct NearestTwo {
     uint32_t first = UINT32_MAX, second = UINT32_MAX;
     float d2_first = 0.f, d2_second = 0.f;
+};
+
+/// Per-neuron arrays the caller reads for the winner right after a search (its links, its heap
+/// slot): the search prefetches their entries for its first guess (the nearest neuron of the
+/// signal's own cell, nearly always the winner) while it scans the neighbouring cells, which
+/// hides those cache misses behind the scan. A hint only; the result does not depend on it.
+struct WinnerPrefetch {
+    const char* lines2 = nullptr;  // neuron i's two cache lines at lines2 + i * stride
+    size_t stride = 0;
+    const uint32_t* word = nullptr;  // neuron i's word at word + i
+    void operator()(uint32_t i) const {
+        if (lines2 == nullptr) return;
+        __builtin_prefetch(lines2 + i * stride);
+        __builtin_prefetch(lines2 + i * stride + 64);
+        __builtin_prefetch(word + i);
+    }
 };
 
 class GngGrid {
@@ -49,34 +69,86 @@ public:
     bool wants_rebuild(size_t neurons) const { return neurons >= rebuild_at_; }
 
     void insert(uint32_t id, const Vec3f& p);
-    void update(uint32_t id, const Vec3f& p);  // neuron id moves to p
+    /// Neuron id moves to move_toward(position, x, eps). (Inline: nearly every move stays in its
+    /// cell; the move to another cell is out of line.)
+    void move_toward(uint32_t id, const Vec3f& x, float eps) {
+        const CellLists::Where w = lists_.where(id);
+        const Vec3f p = gng_detail::move_toward(lists_.position(w), x, eps);
+        const uint32_t cell = cell_of(p);
+        if (cell == w.cell) return lists_.set_position(w, p);
+        relocate(id, cell, p);
+    }
     Vec3f position(uint32_t id) const { return lists_.position(id); }
     void prefetch(uint32_t id) const { lists_.prefetch(id); }
     std::vector<Vec3f> positions(size_t n) const;  // of neurons 0..n-1
     void remove(uint32_t id);
     void rename(uint32_t from, uint32_t to);  // neuron `from` takes the free id `to`
 
+    // A look-ahead for a later signal x, in three calls one signal apart (see GngTrainer::step):
+    // ahead_cell(x) (its cell, whose directory entry is prefetched), ahead_block(cell) (the cell's
+    // first block is prefetched), ahead_guess(cell, x, hint) (the nearest neuron of that block,
+    // whose hint entries are prefetched). Prefetches only: reading stale state is harmless, and a
+    // cell index from before a rebuild is bounds-checked.
+    uint32_t ahead_cell(const Vec3f& x) const {
+        const uint32_t cell = cell_of(x);
+        lists_.prefetch_cell(cell);
+        return cell;
+    }
+    void ahead_block(uint32_t cell) const {
+        uint32_t count = 0;
+        const uint32_t b =
+            cell < lists_.cells() ? lists_.first_block(cell, count) : CellLists::kNil;
+        if (b != CellLists::kNil) {
+            __builtin_prefetch(&lists_.block(b));
+            __builtin_prefetch(reinterpret_cast<const char*>(&lists_.block(b)) + 64);
+        }
+    }
+    void ahead_guess(uint32_t cell, const Vec3f& x, const WinnerPrefetch& hint) const;
     /// The two nearest of the >= 2 neurons stored.
-    NearestTwo nearest_two(const Vec3f& x) const;
+    NearestTwo nearest_two(const Vec3f& x, const WinnerPrefetch& hint = {}) const;
     size_t cells() const { return lists_.cells(); }
     double cell_m() const { return cell_m_; }
 
 private:
     void set_cell(double cell_m);
+    void relocate(uint32_t id, uint32_t cell, const Vec3f& p);  // to another cell
     uint32_t cell_of(const Vec3f& p) const {
-        return static_cast<uint32_t>(
-            (static_cast<size_t>(axis_cell(2, p.z())) * dim_[1] + axis_cell(1, p.y())) * dim_[0] +
-            axis_cell(0, p.x()));
+        int c[3];
+        cell_coords(p, c);
+        return static_cast<uint32_t>((static_cast<size_t>(c[2]) * dim_[1] + c[1]) * dim_[0] + c[0]);
+    }
+    // Per axis t = (v - lo) / cell (as (v - lo) * inv_cell_, in double), clamped to [0, dim - 1]
+    // (neurons may round out of the box), truncated: the cell coordinates of p. The SSE2 path
+    // does the same double operations on x and y at once (min/max: the same cell for every
+    // finite coordinate, truncation of t in [0, dim - 1] being its floor).
+    void cell_coords(const Vec3f& p, int* c) const {
+#if defined(__SSE2__)
+        const __m128d xy = _mm_cvtps_pd(
+            _mm_castsi128_ps(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(p.data()))));
+        const __m128d inv = _mm_set1_pd(inv_cell_), zero = _mm_setzero_pd();
+        __m128d txy = _mm_mul_pd(_mm_sub_pd(xy, _mm_loadu_pd(lo_.data())), inv);
+        txy = _mm_min_pd(_mm_max_pd(txy, zero), _mm_loadu_pd(last_.data()));
+        __m128d tz = _mm_mul_sd(_mm_sub_sd(_mm_set_sd(p.z()), _mm_set_sd(lo_[2])), inv);
+        tz = _mm_min_sd(_mm_max_sd(tz, zero), _mm_set_sd(last_[2]));
+        const __m128i ixy = _mm_cvttpd_epi32(txy);
+        c[0] = _mm_cvtsi128_si32(ixy);
+        c[1] = _mm_cvtsi128_si32(_mm_shuffle_epi32(ixy, 1));
+        c[2] = _mm_cvttsd_si32(tz);
+#else
+        for (int d = 0; d < 3; ++d) {
+            const double t = (p[d] - lo_[d]) * inv_cell_;
+            c[d] = static_cast<int>(t < 0.0 ? 0.0 : t > last_[d] ? last_[d] : t);
+        }
+#endif
     }
     struct Query;
-    int axis_cell(int axis, double v) const {  // clamped: neurons may round out of the box
-        const double t = (v - lo_[axis]) * inv_cell_;
-        return t < 1.0 ? 0 : t >= dim_[axis] ? dim_[axis] - 1 : static_cast<int>(t);
-    }
-    // Lower bound on |v - u| over u in the slab of `cell` along `axis`.
+    // Lower bound on |v - u| over u in the slab of `cell` along `axis`: the distance to the slab,
+    // less slack_, at least 0. (max(a - v, v - b) is that distance when v lies outside [a, b],
+    // negative inside; written with selects, which compile to maxsd.)
     double axis_gap(int axis, int cell, double v) const {
         const double a = lo_[axis] + cell * cell_m_, b = a + cell_m_;
-        const double gap = (a > v ? a - v : v > b ? v - b : 0.0) - slack_;
+        const double below = a - v, above = v - b;
+        const double gap = (below > above ? below : above) - slack_;
         return gap > 0.0 ? gap : 0.0;
     }
     double block_bound(const std::array<int, 3>& c, int r, const double* x) const;
@@ -84,6 +156,7 @@ private:
 
     std::array<double, 3> lo_{}, extent_{};
     std::array<int, 3> dim_{1, 1, 1};
+    std::array<double, 3> last_{0.0, 0.0, 0.0};  // dim_ - 1
     double cell_m_ = 1.0, inv_cell_ = 1.0, slack_ = 0.0;
     size_t rebuild_at_ = 3;
     CellLists lists_;

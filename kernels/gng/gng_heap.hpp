@@ -15,6 +15,7 @@ public:
     size_t size() const { return heap_.size(); }
     uint32_t top() const { return heap_[0].id; }
     double key(uint32_t id) const { return heap_[slot_[id]].key; }
+    const uint32_t* slots() const { return slot_.data(); }  // id -> position, for prefetches
 
     void push(uint32_t id, double key) {
         if (slot_.size() <= id) slot_.resize(id + 1);

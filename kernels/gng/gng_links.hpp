@@ -1,6 +1,9 @@
-// A neuron's links (neighbour, edge id) for the fast GNG: up to six inline, in the same 64 bytes
-// as the count, so a winner's neighbours cost one cache line instead of a vector header and a
-// separate allocation; larger degrees (volumes, noisy data) move to the heap.
+// A neuron's links (neighbour, edge id) for the fast GNG: up to 14 inline, in the same two cache
+// lines (128 bytes, aligned) as the count, so a winner's neighbours cost two lines fetched in
+// parallel instead of a vector header and a dependent separate allocation; larger degrees
+// (volumes, noisy data) move to the heap. (Six inline, one line, was too few: a surface network's
+// mean degree is ~6.4 and a list that once grew stays on the heap, so most winners paid a second,
+// dependent cache miss.)
 #pragma once
 
 #include <algorithm>
@@ -13,8 +16,9 @@ struct Link {
     uint32_t nb, edge;
 };
 
-class LinkList {
+class alignas(64) LinkList {
 public:
+    static constexpr size_t kLines = 2;  // cache lines of the inline part (for prefetches)
     uint32_t size() const { return size_; }
     bool empty() const { return size_ == 0; }
     Link* begin() { return data(); }
@@ -35,7 +39,7 @@ public:
     }
 
 private:
-    static constexpr uint32_t kInline = 6;
+    static constexpr uint32_t kInline = 14;
     uint32_t capacity() const { return heap_ ? heap_cap_ : kInline; }
     Link* data() { return heap_ ? heap_.get() : inline_; }
     const Link* data() const { return heap_ ? heap_.get() : inline_; }
@@ -51,5 +55,6 @@ private:
     Link inline_[kInline];
     std::unique_ptr<Link[]> heap_;
 };
+static_assert(sizeof(LinkList) == 64 * LinkList::kLines, "inline links fill whole cache lines");
 
 }  // namespace pcb::gng_detail

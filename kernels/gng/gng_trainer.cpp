@@ -14,9 +14,11 @@
 #include "kernels/gng/gng_grid.hpp"
 #include "kernels/gng/gng_heap.hpp"
 #include "kernels/gng/gng_links.hpp"
+#include "kernels/gng/gng_modulo.hpp"
 
 namespace pcb {
 
+using gng_detail::ExactModulo;
 using gng_detail::GngGrid;
 using gng_detail::Link;
 using gng_detail::LinkList;
@@ -65,15 +67,18 @@ struct GngTrainer::Impl {
     const double inv_decay;
     const uint64_t limit;
     std::mt19937_64 rng;
+    const ExactModulo mod_n;  // rng() % input.size(), as uniform_index draws it
     // The next signals' input indices, drawn ahead so their points can be prefetched: a random
     // point of a 300k-point cloud is a cache miss that otherwise dominates a signal's cost.
     static constexpr size_t kAhead = 16;
     std::array<uint32_t, kAhead> upcoming{};
+    std::array<uint32_t, kAhead> upcoming_cell{};  // grid cell of a signal 1..3 ahead
     size_t next_up = 0;
     std::vector<LinkList> adj;
     std::vector<uint32_t> age;  // per edge id
     std::vector<uint32_t> free_edges, orphans;
-    MaxErrorHeap heap;  // holds the stored errors e_i
+    uint64_t until_insert;  // signals left to the next t % lambda == 0 (no 64-bit division)
+    MaxErrorHeap heap;      // holds the stored errors e_i
     GngGrid grid;
     double scale = 1.0;  // (1 - beta)^-t, rescaled by 2^-64 when above 2^64
     uint64_t t = 0, removed = 0;
@@ -88,13 +93,15 @@ struct GngTrainer::Impl {
           inv_decay(1.0 / (1.0 - c.beta)),
           limit(c.signal_limit()),
           rng(seed),
+          mod_n(in.size()),
+          until_insert(static_cast<uint64_t>(c.lambda)),
           grid(box.first, box.second) {
         for (int i = 0; i < 2; ++i) add_neuron(input[uniform_index(rng, input.size())], 0.0);
         for (auto& u : upcoming) u = draw_signal();
     }
 
     uint32_t draw_signal() {
-        const auto i = static_cast<uint32_t>(uniform_index(rng, input.size()));
+        const auto i = static_cast<uint32_t>(mod_n(rng()));  // = uniform_index(rng, size)
         __builtin_prefetch(input.data() + i);
         return i;
     }
@@ -132,26 +139,29 @@ struct GngTrainer::Impl {
         free_edges.push_back(l.edge);
     }
 
-    void move(uint32_t id, const Vec3f& x, float eps) {
-        grid.update(id, gng_detail::move_toward(grid.position(id), x, eps));
-    }
-
-    // Step 4: move the winner and its neighbours towards x, age the winner's edges.
-    void adapt(uint32_t s1, const Vec3f& x) {
-        move(s1, x, eps_b);
+    // Steps 4 and 5 but the removals, in one pass over the winner's links: move the winner and
+    // its neighbours towards x, age the winner's edges, and give edge s1-s2 age 0 (created when
+    // missing). True when an edge of s1 other than s1-s2 is now older than max_age, i.e. when
+    // prune has work (s1-s2 and a created edge have age 0).
+    bool adapt_and_connect(uint32_t s1, uint32_t s2, const Vec3f& x) {
+        grid.move_toward(s1, x, eps_b);
+        uint32_t s2_edge = UINT32_MAX;
+        bool old = false;
         for (const Link& l : adj[s1]) {
-            ++age[l.edge];
-            move(l.nb, x, eps_n);
-        }
-    }
-
-    void connect(uint32_t s1, uint32_t s2) {
-        for (const Link& l : adj[s1])
+            const uint32_t a = ++age[l.edge];
+            grid.move_toward(l.nb, x, eps_n);
             if (l.nb == s2) {
-                age[l.edge] = 0;
-                return;
+                s2_edge = l.edge;
+            } else {
+                old |= a > cfg.max_age;
             }
-        add_edge(s1, s2);
+        }
+        if (s2_edge != UINT32_MAX) {
+            age[s2_edge] = 0;
+        } else {
+            add_edge(s1, s2);
+        }
+        return old;
     }
 
     // Step 5: neuron k (isolated) goes; the last neuron takes its index.
@@ -216,17 +226,25 @@ struct GngTrainer::Impl {
         upcoming[next_up] = draw_signal();
         next_up = (next_up + 1) % kAhead;
         const Vec3f& x = input[s.input_index];
-        const gng_detail::NearestTwo nt = grid.nearest_two(x);
+        static_assert(LinkList::kLines == 2, "WinnerPrefetch fetches two lines of links");
+        const gng_detail::WinnerPrefetch hint{reinterpret_cast<const char*>(adj.data()),
+                                              sizeof(LinkList), heap.slots()};
+        // The grid look-ahead (GngGrid::ahead_*): signal t+3's cell, t+2's first block, t+1's
+        // guessed winner, so that each signal finds its cell and its winner's data in cache.
+        const size_t a1 = next_up, a2 = (next_up + 1) % kAhead, a3 = (next_up + 2) % kAhead;
+        upcoming_cell[a3] = grid.ahead_cell(input[upcoming[a3]]);
+        grid.ahead_block(upcoming_cell[a2]);
+        grid.ahead_guess(upcoming_cell[a1], input[upcoming[a1]], hint);
+        const gng_detail::NearestTwo nt = grid.nearest_two(x, hint);
         s.winner = nt.first, s.second = nt.second, s.winner_sq_dist = nt.d2_first;
         for (const Link& l : adj[s.winner]) {  // their data arrives while the heap works
             grid.prefetch(l.nb);
             __builtin_prefetch(age.data() + l.edge);
         }
         heap.add(s.winner, static_cast<double>(nt.d2_first) * scale);  // step 3
-        adapt(s.winner, x);
-        connect(s.winner, s.second);
-        s.removed = prune(s.winner);
-        if (t % static_cast<uint64_t>(cfg.lambda) == 0) {
+        if (adapt_and_connect(s.winner, s.second, x)) s.removed = prune(s.winner);
+        if (--until_insert == 0) {  // t % lambda == 0
+            until_insert = static_cast<uint64_t>(cfg.lambda);
             if (adj.size() < static_cast<size_t>(cfg.neurons)) s.inserted = insert();
             if (adj.size() >= static_cast<size_t>(cfg.neurons)) finished = true;
         }
