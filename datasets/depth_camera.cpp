@@ -52,6 +52,65 @@ void push_point(Cloud& c, const Vec3f& p, const Vec3f& n, const Rgb8& colour, bo
     c.colors.push_back(colour);
 }
 
+// The Kinect effects of DepthCameraModel that are off by default: border columns, the
+// projector's shadow (a second cast from the projector to every returning point), dropouts on
+// dark surfaces and at grazing incidence (drawn in pixel order from their own streams).
+void apply_kinect_effects(const RayCaster& caster, const DepthCameraModel& m,
+                          const Pose& T_world_cam, const std::vector<Vec3f>& dirs,
+                          std::vector<PixelHit>& px, uint64_t seed, int threads) {
+    const int W = m.camera.width, H = m.camera.height;
+    if (m.invalid_left_px > 0 || m.invalid_right_px > 0)
+        for (int v = 0; v < H; ++v)
+            for (int u = 0; u < W; ++u)
+                if (u < m.invalid_left_px || u >= W - m.invalid_right_px)
+                    px[static_cast<size_t>(v) * W + u].valid = false;
+    if (m.projector_baseline_m != 0) {
+        const Eigen::Matrix3f R = T_world_cam.rotation().cast<float>();
+        const Vec3f origin = T_world_cam.translation().cast<float>();
+        const Vec3f projector =
+            origin + R * Vec3f(static_cast<float>(m.projector_baseline_m), 0.f, 0.f);
+        std::vector<Ray> rays;
+        std::vector<size_t> which;
+        for (size_t i = 0; i < px.size(); ++i) {
+            if (!px[i].valid) continue;
+            const Vec3f point = origin + static_cast<float>(px[i].t) * (R * dirs[i]);
+            rays.push_back({projector, point - projector});  // t = 1 at the point
+            which.push_back(i);
+        }
+        const auto lit = caster.cast(rays, threads);
+        for (size_t k = 0; k < rays.size(); ++k) {
+            PixelHit& p = px[which[k]];
+            // Blocked: the projector's ray meets a surface more than 0.1 mm before the point.
+            const float len = rays[k].dir.norm();
+            const bool blocked = lit[k].hit() && (1.f - lit[k].t) * len > 1e-4f;
+            // Back-lit: the surface faces the camera but not the projector.
+            const Vec3f to_projector_cam = R.transpose() * (-rays[k].dir);
+            p.valid = !blocked && p.normal_cam.dot(to_projector_cam) > 0;
+        }
+    }
+    if (m.dark_dropout > 0) {
+        if (!(m.dark_threshold > 0)) throw Error("depth camera: dark_threshold must be positive");
+        std::mt19937_64 rng(derive_seed(seed, "dark_dropout"));
+        for (auto& p : px) {
+            if (!p.valid) continue;
+            const double brightness = (p.colour.r + p.colour.g + p.colour.b) / (3.0 * 255.0);
+            const double chance =
+                m.dark_dropout * std::max(0.0, 1.0 - brightness / m.dark_threshold);
+            if (uniform01(rng) < chance) p.valid = false;
+        }
+    }
+    if (m.grazing_dropout_deg < m.max_incidence_deg) {
+        std::mt19937_64 rng(derive_seed(seed, "grazing_dropout"));
+        for (auto& p : px) {
+            if (!p.valid) continue;
+            const double deg = std::acos(std::min(1.0, p.cos_incidence)) / kDeg;
+            const double chance =
+                (deg - m.grazing_dropout_deg) / (m.max_incidence_deg - m.grazing_dropout_deg);
+            if (uniform01(rng) < chance) p.valid = false;
+        }
+    }
+}
+
 }  // namespace
 
 PinholeCamera PinholeCamera::scaled(double s) const {
@@ -100,6 +159,7 @@ Scan scan_depth_camera(const Scene& scene, const RayCaster& caster, const DepthC
     for (auto& p : px)
         if (p.valid && (p.t < m.min_range_m || p.t > m.max_range_m || p.cos_incidence < cos_max))
             p.valid = false;
+    apply_kinect_effects(caster, m, T_world_cam, dirs, px, seed, threads);
 
     std::mt19937_64 noise_rng(derive_seed(seed, "depth_noise"));
     std::mt19937_64 flying_rng(derive_seed(seed, "flying_pixels"));
@@ -148,6 +208,10 @@ Scan scan_depth_camera(const Scene& scene, const RayCaster& caster, const DepthC
                     z = fb / dq;
                 }
                 if (!(z > 0)) continue;
+                if (m.depth_resolution_m > 0) {
+                    z = std::round(z / m.depth_resolution_m) * m.depth_resolution_m;
+                    if (!(z > 0)) continue;
+                }
             }
             scan.flying += flying;
             push_point(scan.cloud, dirs[i] * static_cast<float>(z), Vec3f::Zero(), colour, false);

@@ -38,6 +38,25 @@ struct DepthCameraModel {
     double flying_edge_m = 0.1;       // a depth jump to a 4-neighbour larger than this is an edge
     double flying_prob = 0.5;         // chance that an edge pixel is a flying pixel
     bool noise = true;                // false: exact depths, no quantisation, no flying pixels
+    // Effects of a real Kinect that are off by default (the defaults give the scans of before
+    // they existed, bit for bit); docs/datasets.md has the set calibrated on real frames.
+    /// IR projector offset along the camera's x axis (m); 0 = none. A pixel returns only where its
+    /// surface point is seen from the projector too (a second ray cast, from the projector to the
+    /// point) and faces it: the shadow band behind a depth edge, f·b·(1/z_near − 1/z_far) wide.
+    double projector_baseline_m = 0.0;
+    /// Chance that a black surface returns nothing, falling linearly to 0 at brightness
+    /// dark_threshold ((r + g + b) / 3 of the scene colour, over 255); 0 = none.
+    double dark_dropout = 0.0;
+    double dark_threshold = 0.25;
+    /// Chance of no return rising linearly from 0 at this incidence to 1 at max_incidence_deg;
+    /// at or above max_incidence_deg = none.
+    double grazing_dropout_deg = 90.0;
+    /// Returned depths rounded to this step (OpenNI: whole millimetres); 0 = none.
+    double depth_resolution_m = 0.0;
+    /// Columns at the image's left / right edge that never return (the correlation window of
+    /// the disparity search does not fit there).
+    int invalid_left_px = 0;
+    int invalid_right_px = 0;
 };
 
 /// A scan: `cloud` = what the sensor returns (positions, scene colours); `truth` = for every
