@@ -3,6 +3,7 @@
 #include <csignal>
 #include <filesystem>
 #include <iostream>
+#include <optional>
 
 #include "core/error.hpp"
 #include "core/fs.hpp"
@@ -208,7 +209,18 @@ int compare(const std::string& dir, const std::string& baseline,
     const Plan p = load_stored_plan(dir);
     const auto records = plan_records(p, load_records(dir));
     if (!write_baseline.empty()) {
-        const ojson b = make_baseline(p, records);
+        // Rewriting a baseline keeps its policy (hand-set tolerances, ignores, note).
+        std::optional<ojson> kept;
+        if (fs::exists(write_baseline)) {
+            try {
+                const ojson old = ojson::parse(read_file(write_baseline));
+                if (old.contains("policy") && old["policy"].is_object()) kept = old["policy"];
+            } catch (const ojson::parse_error& e) {
+                throw Error(write_baseline + ": invalid JSON (" + e.what() +
+                            "); delete it to write a baseline with the default policy");
+            }
+        }
+        const ojson b = make_baseline(p, records, kept ? &*kept : nullptr);
         atomic_write_string(write_baseline, b.dump(2) + "\n");
         std::cout << "wrote baseline " << write_baseline << " with " << b["runs"].size()
                   << " runs\n";

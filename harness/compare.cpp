@@ -39,7 +39,7 @@ Tolerance tolerance_for(const ojson& policy, const std::string& name) {
 
 }  // namespace
 
-ojson make_baseline(const Plan& plan, const std::vector<RunRecord>& records) {
+ojson make_baseline(const Plan& plan, const std::vector<RunRecord>& records, const ojson* policy) {
     ojson b;
     b["schema"] = kBaselineSchema;
     b["experiment"] = plan.name;
@@ -53,6 +53,7 @@ ojson make_baseline(const Plan& plan, const std::vector<RunRecord>& records) {
             }
     b["policy"] = {
         {"abs_tol", 1e-9}, {"rel_tol", 1e-6}, {"ignore", ignore}, {"metrics", ojson::object()}};
+    if (policy) b["policy"] = *policy;
     b["runs"] = ojson::object();
     for (const auto& r : records) {
         if (!r.ok()) continue;

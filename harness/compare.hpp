@@ -22,8 +22,10 @@ namespace pcb {
 
 inline constexpr const char* kBaselineSchema = "pcbench-baseline/1";
 
-/// Baseline of the ok records, with the default policy (timing values ignored).
-ojson make_baseline(const Plan& plan, const std::vector<RunRecord>& records);
+/// Baseline of the ok records, with the default policy (timing values ignored), or with `policy`
+/// when given (rewriting a baseline keeps its hand-set tolerances, ignores and note).
+ojson make_baseline(const Plan& plan, const std::vector<RunRecord>& records,
+                    const ojson* policy = nullptr);
 
 struct CompareResult {
     size_t checked = 0, regressions = 0, improvements = 0, missing = 0, new_runs = 0;

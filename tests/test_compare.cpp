@@ -81,6 +81,15 @@ protected:
     }
 };
 
+TEST_F(CompareTest, RewritingABaselineKeepsItsPolicy) {
+    ojson policy = baseline["policy"];
+    policy["metrics"]["chamfer_l1_avg"] = {{"abs_tol", 0.5}, {"rel_tol", 0}};
+    policy["note"] = "hand-set";
+    const ojson b = pcb::make_baseline(plan, base_records, &policy);
+    EXPECT_EQ(b["policy"], policy);
+    EXPECT_EQ(b["runs"], baseline["runs"]);  // the runs are made as without a policy
+}
+
 TEST_F(CompareTest, BaselineIgnoresTimingAndSkipsFailedRuns) {
     ASSERT_NE(pcb::Registry::get().metric("test_higher_metric"), nullptr);
     ASSERT_EQ(plan.runs.size(), 4u);
