@@ -43,5 +43,6 @@ target_link_libraries(bench_report PRIVATE pcb_objects benchmark::benchmark)
 
 add_executable(bench_fpfh bench_fpfh.cpp)
 target_link_libraries(bench_fpfh PRIVATE pcb_objects benchmark::benchmark)
+
 add_executable(bench_iss bench_iss.cpp)
 target_link_libraries(bench_iss PRIVATE pcb_objects benchmark::benchmark OpenMP::OpenMP_CXX)
