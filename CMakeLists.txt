@@ -66,6 +66,9 @@ target_link_libraries(pcb_objects PUBLIC
 # non-trapping (values are unchanged: IEEE arithmetic either way, no reassociation, no FMA).
 set_source_files_properties(kernels/fpfh/fpfh_kernel.cpp PROPERTIES
   COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
+# The normals candidate loop likewise (its lane selects vectorise; no reassociation, no FMA).
+set_source_files_properties(kernels/normals/normals_kernel.cpp PROPERTIES
+  COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
 
 add_executable(pcbench harness/main.cpp)
 target_compile_options(pcbench PRIVATE ${PCB_WARNINGS})

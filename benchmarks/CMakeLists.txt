@@ -45,3 +45,6 @@ add_executable(bench_fpfh bench_fpfh.cpp)
 target_link_libraries(bench_fpfh PRIVATE pcb_objects benchmark::benchmark)
 add_executable(bench_iss bench_iss.cpp)
 target_link_libraries(bench_iss PRIVATE pcb_objects benchmark::benchmark OpenMP::OpenMP_CXX)
+
+add_executable(bench_normals bench_normals.cpp)
+target_link_libraries(bench_normals PRIVATE pcb_objects benchmark::benchmark)

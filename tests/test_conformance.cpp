@@ -80,7 +80,8 @@ void check_cloud_stage(const MethodInfo& info, const Cloud& in) {
     for (const auto& p : a.points) ASSERT_TRUE(p.allFinite());
     if (info.kind() == StageKind::filter && !a.empty()) {  // filters keep the fields
         // (a normal estimator adds normals: the one filter that makes a field)
-        EXPECT_EQ(a.has_normals(), in.has_normals() || info.name == "normals_pcl");
+        EXPECT_EQ(a.has_normals(),
+                  in.has_normals() || info.name == "normals_pcl" || info.name == "normals");
         EXPECT_EQ(a.has_colors(), in.has_colors());
         EXPECT_EQ(a.has_intensity(), in.has_intensity());
     }
