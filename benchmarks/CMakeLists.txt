@@ -46,3 +46,6 @@ target_link_libraries(bench_fpfh PRIVATE pcb_objects benchmark::benchmark)
 
 add_executable(bench_iss bench_iss.cpp)
 target_link_libraries(bench_iss PRIVATE pcb_objects benchmark::benchmark OpenMP::OpenMP_CXX)
+
+add_executable(bench_normals bench_normals.cpp)
+target_link_libraries(bench_normals PRIVATE pcb_objects benchmark::benchmark)
