@@ -79,61 +79,14 @@ void pair_bins(float f1, float f2, float f3, int bins[3]) {
 }
 
 Grid make_grid(const std::vector<Vec3f>& points, const std::vector<Vec3f>& normals, double r) {
-    if (!(r > 0) || !std::isfinite(r)) throw Error("fpfh: the radius must be positive");
     if (normals.size() != points.size()) throw Error("fpfh: points and normals differ in count");
-    if (points.size() >= std::numeric_limits<uint32_t>::max())
-        throw Error("fpfh: more than 4e9 surface points");
-    Grid g;
-    g.r = r;
-    g.r2 = static_cast<float>(r * r);
-    const size_t n = points.size();
-    if (n == 0) {
-        g.start.assign(1, 0);
-        return g;
-    }
-    double lo[3], hi[3];
-    for (int a = 0; a < 3; ++a) lo[a] = hi[a] = points[0][a];
     for (const auto& p : points)
-        for (int a = 0; a < 3; ++a)
-            lo[a] = std::min(lo[a], double(p[a])), hi[a] = std::max(hi[a], double(p[a]));
-    // Cell r/2 (a 5^3 stencil, pruned by box distance) unless the grid would exceed 8 cells per
-    // point (and 2^20): then coarser cells, searched further.
-    const double limit = std::max(double(1 << 20), 8.0 * double(n));
-    double h = r / 2;
-    auto cells = [&](double hh) {
-        double c = 1;
-        for (int a = 0; a < 3; ++a) c *= std::floor((hi[a] - lo[a]) / hh) + 1;
-        return c;
-    };
-    while (cells(h) > limit) h *= 1.5;
-    g.h = h;
-    g.reach = static_cast<int>(std::ceil(r / h - 1e-12));
-    for (int a = 0; a < 3; ++a) {
-        g.min[a] = lo[a];
-        g.dims[a] = static_cast<int64_t>(std::floor((hi[a] - lo[a]) / h)) + 1;
-    }
-    const size_t ncell = static_cast<size_t>(g.dims[0] * g.dims[1] * g.dims[2]);
-    std::vector<uint32_t> cell(n);
-    for (size_t i = 0; i < n; ++i) {
-        int64_t c[3];
-        for (int a = 0; a < 3; ++a) {
-            c[a] = static_cast<int64_t>(std::floor((double(points[i][a]) - lo[a]) / h));
-            c[a] = std::min(std::max<int64_t>(c[a], 0), g.dims[a] - 1);
-        }
-        cell[i] = static_cast<uint32_t>((c[0] * g.dims[1] + c[1]) * g.dims[2] + c[2]);
-    }
-    // Counting sort by cell (stable: points of a cell keep their input order).
-    g.start.assign(ncell + 1, 0);
-    for (const uint32_t c : cell) ++g.start[c + 1];
-    for (size_t c = 0; c < ncell; ++c) g.start[c + 1] += g.start[c];
-    std::vector<uint32_t> next(g.start.begin(), g.start.end() - 1);
-    g.original.resize(n);
-    for (size_t i = 0; i < n; ++i) g.original[next[cell[i]]++] = static_cast<uint32_t>(i);
-    for (auto* v : {&g.x, &g.y, &g.z, &g.nx, &g.ny, &g.nz}) v->resize(n);
-    for (size_t s = 0; s < n; ++s) {
-        const auto& p = points[g.original[s]];
+        if (!p.allFinite()) throw Error("fpfh: the surface has a non-finite point");
+    Grid g;
+    static_cast<RadiusGrid&>(g) = make_radius_grid(points, r);
+    for (auto* v : {&g.nx, &g.ny, &g.nz}) v->resize(g.size());
+    for (size_t s = 0; s < g.size(); ++s) {
         const auto& nn = normals[g.original[s]];
-        g.x[s] = p.x(), g.y[s] = p.y(), g.z[s] = p.z();
         g.nx[s] = nn.x(), g.ny[s] = nn.y(), g.nz[s] = nn.z();
     }
     return g;

@@ -27,27 +27,17 @@
 #include <vector>
 
 #include "core/types.hpp"
+#include "kernels/common/radius_grid.hpp"
 
 namespace pcb::fpfh {
 
 constexpr int kBins = 11;
 constexpr int kDim = 3 * kBins;
 
-/// The uniform grid over a surface: points and normals in cell order (structure of arrays).
-struct Grid {
-    std::vector<float> x, y, z, nx, ny, nz;
-    std::vector<uint32_t> original;  // surface index of each sorted point
-    std::vector<uint32_t> start;     // first sorted point of each cell; size cells + 1
-    double r = 0.0, h = 0.0;         // radius and cell size
-    float r2 = 0.0f;                 // float(r * r), PCL's radius test
-    double min[3] = {0, 0, 0};
-    int64_t dims[3] = {0, 0, 0};
-    int reach = 1;  // cells searched on each side of the query's cell
-    size_t size() const { return x.size(); }
-    /// Calls fn(lo, hi) for every contiguous range of sorted points that may lie within r of q
-    /// (a superset of the neighbours; each point in at most one range).
-    template <class F>
-    void for_ranges(float qx, float qy, float qz, const F& fn) const;
+/// The shared radius grid (kernels/common/radius_grid.hpp) over a surface, with the normals in
+/// the same cell order.
+struct Grid : RadiusGrid {
+    std::vector<float> nx, ny, nz;
 };
 
 Grid make_grid(const std::vector<Vec3f>& points, const std::vector<Vec3f>& normals, double r);
@@ -99,43 +89,5 @@ void pair_codes(const float p[3], const float n[3], float r2, size_t m, const fl
                 const float* by, const float* bz, const float* bnx, const float* bny,
                 const float* bnz, uint32_t* code);
 }  // namespace detail
-
-template <class F>
-void Grid::for_ranges(float qx, float qy, float qz, const F& fn) const {
-    if (x.empty()) return;
-    const double q[3] = {qx, qy, qz};
-    // Pruning by the distance to a cell's box, widened so that no point passing the float test
-    // is lost to rounding (the box is where the point's cell index says, up to float error).
-    const double rr = r * (1.0 + 1e-5) + 1e-6;
-    int64_t c[3];
-    for (int a = 0; a < 3; ++a) {
-        const double t = (q[a] - min[a]) / h;
-        c[a] = static_cast<int64_t>(std::floor(std::min(1e12, std::max(-1e12, t))));
-    }
-    auto gap = [&](int a, int64_t i) {  // distance along axis a from q to cell slab i
-        const double lo = min[a] + static_cast<double>(i) * h, hi = lo + h;
-        return q[a] < lo ? lo - q[a] : q[a] > hi ? q[a] - hi : 0.0;
-    };
-    const int64_t x0 = std::max<int64_t>(0, c[0] - reach), x1 = std::min(dims[0] - 1, c[0] + reach);
-    const int64_t y0 = std::max<int64_t>(0, c[1] - reach), y1 = std::min(dims[1] - 1, c[1] + reach);
-    for (int64_t ix = x0; ix <= x1; ++ix) {
-        const double gx = gap(0, ix);
-        if (gx > rr) continue;
-        for (int64_t iy = y0; iy <= y1; ++iy) {
-            const double gy = gap(1, iy), rest = rr * rr - gx * gx - gy * gy;
-            if (rest < 0) continue;
-            const double zr = std::sqrt(rest);
-            const double zlo = std::max(-1.0, std::floor((q[2] - zr - min[2]) / h)),
-                         zhi = std::min(1e15, std::floor((q[2] + zr - min[2]) / h));
-            const int64_t z0 = std::max({int64_t{0}, c[2] - reach, static_cast<int64_t>(zlo)});
-            const int64_t z1 = std::min({dims[2] - 1, c[2] + reach, static_cast<int64_t>(zhi)});
-            if (z0 > z1) continue;
-            const int64_t base = (ix * dims[1] + iy) * dims[2];
-            const uint32_t lo = start[static_cast<size_t>(base + z0)],
-                           hi = start[static_cast<size_t>(base + z1 + 1)];
-            if (lo < hi) fn(lo, hi);
-        }
-    }
-}
 
 }  // namespace pcb::fpfh

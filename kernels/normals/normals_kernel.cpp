@@ -9,6 +9,7 @@
 
 #include "core/error.hpp"
 #include "core/parallel.hpp"
+#include "kernels/common/radius_grid.hpp"
 
 namespace pcb::normals {
 namespace {
@@ -17,115 +18,12 @@ constexpr int kLanes = 8;          // interleaved partial sums of the candidate 
 constexpr float kFar = 1e18f;      // padding coordinate: never within r, squares stay finite
 constexpr uint32_t kChunk = 1024;  // sorted queries handed out at a time
 
-/// Uniform grid over the finite points (cell r/2, points sorted by cell, stable), coordinates as
-/// structure of arrays padded with kLanes far points so that the lane loop may read past a range.
-struct Grid {
-    std::vector<float> x, y, z;
-    std::vector<uint32_t> original;  // input index of each sorted point
-    std::vector<uint32_t> start;     // first sorted point of each cell; size cells + 1
-    double r = 0.0, h = 0.0;
-    double min[3] = {0, 0, 0};
-    int64_t dims[3] = {0, 0, 0};
-    int reach = 1;
-    size_t size() const { return original.size(); }
+using Grid = RadiusGrid;
 
-    // Calls fn(lo, hi) for every contiguous range of sorted points that may lie within r of q (a
-    // superset of the neighbours; each point in at most one range). The same pruning as
-    // kernels/fpfh's grid: box distance widened so that no point passing the float test is lost.
-    template <class F>
-    void for_ranges(float qx, float qy, float qz, const F& fn) const {
-        const double q[3] = {qx, qy, qz};
-        const double rr = r * (1.0 + 1e-5) + 1e-6;
-        int64_t c[3];
-        for (int a = 0; a < 3; ++a) {
-            const double t = (q[a] - min[a]) / h;
-            c[a] = static_cast<int64_t>(std::floor(std::min(1e12, std::max(-1e12, t))));
-        }
-        auto gap = [&](int a, int64_t i) {
-            const double lo = min[a] + static_cast<double>(i) * h, hi = lo + h;
-            return q[a] < lo ? lo - q[a] : q[a] > hi ? q[a] - hi : 0.0;
-        };
-        const int64_t x0 = std::max<int64_t>(0, c[0] - reach),
-                      x1 = std::min(dims[0] - 1, c[0] + reach);
-        const int64_t y0 = std::max<int64_t>(0, c[1] - reach),
-                      y1 = std::min(dims[1] - 1, c[1] + reach);
-        for (int64_t ix = x0; ix <= x1; ++ix) {
-            const double gx = gap(0, ix);
-            if (gx > rr) continue;
-            for (int64_t iy = y0; iy <= y1; ++iy) {
-                const double gy = gap(1, iy), rest = rr * rr - gx * gx - gy * gy;
-                if (rest < 0) continue;
-                const double zr = std::sqrt(rest);
-                const double zlo = std::max(-1.0, std::floor((q[2] - zr - min[2]) / h)),
-                             zhi = std::min(1e15, std::floor((q[2] + zr - min[2]) / h));
-                const int64_t z0 = std::max({int64_t{0}, c[2] - reach, static_cast<int64_t>(zlo)});
-                const int64_t z1 = std::min({dims[2] - 1, c[2] + reach, static_cast<int64_t>(zhi)});
-                if (z0 > z1) continue;
-                const int64_t base = (ix * dims[1] + iy) * dims[2];
-                const uint32_t lo = start[static_cast<size_t>(base + z0)],
-                               hi = start[static_cast<size_t>(base + z1 + 1)];
-                if (lo < hi) fn(lo, hi);
-            }
-        }
-    }
-};
-
+/// The shared grid over the finite points, padded with kLanes far points so that the lane loop
+/// may read past a range.
 Grid make_grid(const std::vector<Vec3f>& points, double r) {
-    Grid g;
-    g.r = r;
-    std::vector<uint32_t> finite;
-    finite.reserve(points.size());
-    for (size_t i = 0; i < points.size(); ++i)
-        if (points[i].allFinite()) finite.push_back(static_cast<uint32_t>(i));
-    const size_t n = finite.size();
-    if (n == 0) {
-        g.start.assign(1, 0);
-        return g;
-    }
-    double lo[3], hi[3];
-    for (int a = 0; a < 3; ++a) lo[a] = hi[a] = points[finite[0]][a];
-    for (const uint32_t i : finite)
-        for (int a = 0; a < 3; ++a)
-            lo[a] = std::min(lo[a], double(points[i][a])),
-            hi[a] = std::max(hi[a], double(points[i][a]));
-    // Cell r/2 unless the grid would exceed 8 cells per point (and 2^20): then coarser cells.
-    const double limit = std::max(double(1 << 20), 8.0 * double(n));
-    double h = r / 2;
-    auto cells = [&](double hh) {
-        double c = 1;
-        for (int a = 0; a < 3; ++a) c *= std::floor((hi[a] - lo[a]) / hh) + 1;
-        return c;
-    };
-    while (cells(h) > limit) h *= 1.5;
-    g.h = h;
-    g.reach = static_cast<int>(std::ceil(r / h - 1e-12));
-    for (int a = 0; a < 3; ++a) {
-        g.min[a] = lo[a];
-        g.dims[a] = static_cast<int64_t>(std::floor((hi[a] - lo[a]) / h)) + 1;
-    }
-    const size_t ncell = static_cast<size_t>(g.dims[0] * g.dims[1] * g.dims[2]);
-    std::vector<uint32_t> cell(n);
-    for (size_t k = 0; k < n; ++k) {
-        const Vec3f& p = points[finite[k]];
-        int64_t c[3];
-        for (int a = 0; a < 3; ++a) {
-            c[a] = static_cast<int64_t>(std::floor((double(p[a]) - lo[a]) / h));
-            c[a] = std::min(std::max<int64_t>(c[a], 0), g.dims[a] - 1);
-        }
-        cell[k] = static_cast<uint32_t>((c[0] * g.dims[1] + c[1]) * g.dims[2] + c[2]);
-    }
-    g.start.assign(ncell + 1, 0);
-    for (const uint32_t c : cell) ++g.start[c + 1];
-    for (size_t c = 0; c < ncell; ++c) g.start[c + 1] += g.start[c];
-    std::vector<uint32_t> next(g.start.begin(), g.start.end() - 1);
-    g.original.resize(n);
-    for (size_t k = 0; k < n; ++k) g.original[next[cell[k]]++] = finite[k];
-    for (auto* v : {&g.x, &g.y, &g.z}) v->assign(n + kLanes, kFar);
-    for (size_t s = 0; s < n; ++s) {
-        const Vec3f& p = points[g.original[s]];
-        g.x[s] = p.x(), g.y[s] = p.y(), g.z[s] = p.z();
-    }
-    return g;
+    return make_radius_grid(points, r, kLanes, kFar);
 }
 
 // PCL's computeRoots2 (pcl/common/impl/eigen.hpp), verbatim: note the double 4.0.
