@@ -13,6 +13,7 @@
 #include "kernels/fpfh/fpfh_kernel.hpp"
 #include "methods/descriptors/describe_util.hpp"
 #include "tests/fpfh_naive.hpp"
+#include "tests/kernel_crops.hpp"
 
 namespace pcb {
 namespace {
@@ -46,14 +47,7 @@ double fraction_within(const std::vector<double>& d, double tol) {
            double(d.size());
 }
 
-// The points of `c` within `radius` of its point `centre` (all fields).
-Cloud crop(const Cloud& c, size_t centre, double radius) {
-    Cloud out = c.empty_like();
-    for (size_t i = 0; i < c.size(); ++i)
-        if (c.points[i].allFinite() && (c.points[i] - c.points[centre]).norm() < radius)
-            out.push_from(c, i);
-    return out;
-}
+using test::crop;
 
 Keypoints random_keypoints(const Cloud& c, size_t n, uint64_t seed) {
     std::vector<size_t> idx(c.size());
@@ -88,16 +82,7 @@ std::vector<float> twin(const Cloud& c, const Keypoints& kp, double r, double no
     return out;
 }
 
-Cloud room_view_crop() {
-    const DatasetInfo& room = *Registry::get().dataset("room_scan");
-    const Params p = resolve_params(room.params, {{"image_scale", 1.0}}, "test");
-    const Cloud view = room.make(p, room.items(p).front(), 1).input;
-    EXPECT_GT(view.size(), 250000u);  // the raw 640x480 view
-    // Around the middle pixel's point: a crop of the raw view's density.
-    size_t centre = view.size() / 2;
-    while (!view.points[centre].allFinite()) ++centre;
-    return crop(view, centre, 0.25);
-}
+Cloud room_view_crop() { return test::room_view_crop(0.25); }
 
 void expect_agreement(const Cloud& c, double r, double normal_r, size_t keypoints,
                       const char* what) {
@@ -125,16 +110,7 @@ TEST(Fpfh, AgreesWithTwinAndPclOnARawRoomViewCrop) {
 }
 
 TEST(Fpfh, AgreesWithTwinAndPclOnALidarScanCrop) {
-    const DatasetInfo& lidar = *Registry::get().dataset("lidar_street");
-    const Params p = resolve_params(lidar.params, {{"scans", 1}}, "test");
-    const Cloud scan = lidar.make(p, lidar.items(p).front(), 1).input;
-    size_t centre = 0;  // a point about 8 m from the sensor
-    for (size_t i = 0; i < scan.size(); ++i)
-        if (scan.points[i].allFinite() && std::fabs(scan.points[i].norm() - 8.0f) < 0.5f) {
-            centre = i;
-            break;
-        }
-    expect_agreement(crop(scan, centre, 4.0), 2.0, 0.9, 40, "lidar_street crop");
+    expect_agreement(test::lidar_crop(4.0), 2.0, 0.9, 40, "lidar_street crop");
 }
 
 TEST(Fpfh, FastAtan2IsWithinItsMargin) {

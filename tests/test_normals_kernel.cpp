@@ -16,6 +16,7 @@
 
 #include "core/registry.hpp"
 #include "kernels/normals/normals_kernel.hpp"
+#include "tests/kernel_crops.hpp"
 
 namespace pcb {
 namespace {
@@ -70,37 +71,9 @@ Twin twin(const std::vector<Vec3f>& pts, size_t i, double r, const Vec3f& vp) {
     return t;
 }
 
-// The points of `c` within `radius` of its point `centre` (all fields).
-Cloud crop(const Cloud& c, size_t centre, double radius) {
-    Cloud out = c.empty_like();
-    for (size_t i = 0; i < c.size(); ++i)
-        if (c.points[i].allFinite() && (c.points[i] - c.points[centre]).norm() < radius)
-            out.push_from(c, i);
-    return out;
-}
-
-Cloud room_view_crop(double radius) {
-    const DatasetInfo& room = *Registry::get().dataset("room_scan");
-    const Params p = resolve_params(room.params, {{"image_scale", 1.0}}, "test");
-    const Cloud view = room.make(p, room.items(p).front(), 1).input;
-    EXPECT_GT(view.size(), 250000u);  // the raw 640x480 view
-    size_t centre = view.size() / 2;
-    while (!view.points[centre].allFinite()) ++centre;
-    return crop(view, centre, radius);
-}
-
-Cloud lidar_crop() {
-    const DatasetInfo& lidar = *Registry::get().dataset("lidar_street");
-    const Params p = resolve_params(lidar.params, {{"scans", 1}}, "test");
-    const Cloud scan = lidar.make(p, lidar.items(p).front(), 1).input;
-    size_t centre = 0;  // a point about 8 m from the sensor
-    for (size_t i = 0; i < scan.size(); ++i)
-        if (scan.points[i].allFinite() && std::fabs(scan.points[i].norm() - 8.0f) < 0.5f) {
-            centre = i;
-            break;
-        }
-    return crop(scan, centre, 4.0);
-}
+using test::crop;
+using test::room_view_crop;
+Cloud lidar_crop() { return test::lidar_crop(4.0); }
 
 // Ours and PCL's through the registry (undefined kept, so the points align): NaN alike, >= 99.9 %
 // within 1e-5 rad, and every point beyond it explained by float rounding: both sum the same float

@@ -28,26 +28,9 @@ struct NormalsPcl final : CloudStage {
           drop(p.str("undefined") == "drop") {}
 
     Cloud apply(const Cloud& input, Context& ctx) const override {
-        if (input.empty()) throw Error("normals_pcl: empty input cloud");
-        const Cloud finite = finite_points(input);
-        if (finite.empty()) throw Error("normals_pcl: no finite input point");
-        const std::vector<Vec3f> normals = estimate_normals(finite, options, ctx.threads);
-        Cloud out = finite.empty_like(finite.size());
-        out.normals.reserve(finite.size());
-        for (size_t i = 0; i < finite.size(); ++i) {
-            if (drop && !normals[i].allFinite()) continue;
-            out.push_from(finite, i);
-            if (finite.has_normals())
-                out.normals.back() = normals[i];
-            else
-                out.normals.push_back(normals[i]);
-        }
-        ctx.counts["dropped"] = static_cast<double>(input.size() - out.size());
-        if (out.empty())
-            throw Error(
-                "normals_pcl: no point has 3 neighbours within radius_m; "
-                "use a larger radius_m");
-        return out;
+        return normals_stage("normals_pcl", input, drop, ctx.counts, [&](const Cloud& finite) {
+            return estimate_normals(finite, options, ctx.threads);
+        });
     }
 };
 
