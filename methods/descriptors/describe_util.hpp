@@ -3,6 +3,7 @@
 // descriptor_common.hpp apply; adapters that use no PCL type (fpfh) include only this header.
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -28,6 +29,11 @@ void check_describe_input(const std::string& method, const Cloud& cloud, const K
 std::vector<Vec3f> unit_normals(const Cloud& cloud, double normal_radius_m, int threads);
 
 bool is_finite(const Vec3f& v);
+
+/// The search surface's index of each input point (descriptor_common.hpp's convention: the
+/// finite points and, when `normals` is given, only those whose normal is defined), in input
+/// order; -1 for a point left out.
+std::vector<int64_t> surface_indices(const Cloud& cloud, const std::vector<Vec3f>* normals);
 
 /// A Features of `rows` NaN rows.
 Features nan_features(const std::string& method, int dim, size_t rows);

@@ -31,15 +31,23 @@ std::vector<Vec3f> unit_normals(const Cloud& cloud, double normal_radius_m, int 
     return normals;
 }
 
+std::vector<int64_t> surface_indices(const Cloud& cloud, const std::vector<Vec3f>* normals) {
+    std::vector<int64_t> of_input(cloud.size(), -1);
+    int64_t next = 0;
+    for (size_t i = 0; i < cloud.size(); ++i)
+        if (is_finite(cloud.points[i]) && (!normals || is_finite((*normals)[i])))
+            of_input[i] = next++;
+    return of_input;
+}
+
 Surface make_surface(const Cloud& cloud, const std::vector<Vec3f>* normals) {
     Surface s;
     s.xyz = std::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
     if (normals) s.normals = std::make_shared<pcl::PointCloud<pcl::Normal>>();
-    s.of_input.assign(cloud.size(), -1);
+    s.of_input = surface_indices(cloud, normals);
     for (size_t i = 0; i < cloud.size(); ++i) {
+        if (s.of_input[i] < 0) continue;
         const Vec3f& p = cloud.points[i];
-        if (!is_finite(p) || (normals && !is_finite((*normals)[i]))) continue;
-        s.of_input[i] = static_cast<int64_t>(s.xyz->size());
         s.xyz->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
         if (normals) {
             const Vec3f& n = (*normals)[i];

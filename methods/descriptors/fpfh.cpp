@@ -65,14 +65,10 @@ struct Fpfh final : Descriptor {
         if (kp.size() == 0) return out;
         const auto normals = unit_normals(cloud, normal_radius_m, ctx.threads);
         // The search surface and each input point's place on it.
+        const std::vector<int64_t> of_input = surface_indices(cloud, &normals);
         std::vector<Vec3f> pts, nrm;
-        std::vector<int64_t> of_input(cloud.size(), -1);
-        for (size_t i = 0; i < cloud.size(); ++i) {
-            if (!is_finite(cloud.points[i]) || !is_finite(normals[i])) continue;
-            of_input[i] = static_cast<int64_t>(pts.size());
-            pts.push_back(cloud.points[i]);
-            nrm.push_back(normals[i]);
-        }
+        for (size_t i = 0; i < cloud.size(); ++i)
+            if (of_input[i] >= 0) pts.push_back(cloud.points[i]), nrm.push_back(normals[i]);
         if (pts.empty()) return out;
         // Keypoints described: a finite position whose source point (or, for source_index -1,
         // the nearest surface point) has a defined normal.
