@@ -1,0 +1,112 @@
+"""Training and validation data for the USIP detector, made by the harness itself.
+
+Scans come from `lidar_street` streets whose layout seeds are reserved for training (see
+TRAIN_SEEDS / VALIDATION_SEEDS below and docs/learned.md: no manifest under experiments/ may
+evaluate on them; tests/learned/test_split.py checks it). `pcbench dataset --export` writes the
+scans, `pcbench apply voxel_grid` thins each to the 0.3 m grid the evaluation manifests apply
+before their detectors, and each scan gets the per-point features the C++ adapter computes on its
+input cloud (learned/common/features.py); training then draws random N-point subsets of them, as
+the adapter does, so training sees what inference sees.
+"""
+import hashlib
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+import torch
+
+from learned.common.features import normals_curvature
+from learned.common.ply import read_ply_xyz
+
+# Layout seeds 9000-9999 of lidar_street are reserved for training learned models.
+RESERVED_SEEDS = range(9000, 10000)
+TRAIN_SEEDS = list(range(9001, 9009))   # 8 streets
+VALIDATION_SEEDS = [9009]               # 1 street, never trained on
+
+
+def subset_indices(n, points, gen):
+    """The adapter's rule: `points` distinct indices when the cloud has that many, else every
+    index plus random duplicates (with replacement) up to `points`."""
+    if n >= points:
+        return torch.randperm(n, generator=gen)[:points]
+    return torch.cat([torch.arange(n), torch.randint(n, (points - n,), generator=gen)])
+
+
+def export_scans(pcbench, seeds, scans, leaf_m, workdir, log):
+    """Voxelised scans (a list of float32 [n,3] arrays) of `scans` scans of each layout seed."""
+    manifest = {
+        "name": "usip_training_data",
+        "description": "training scans of learned/usip (layout seeds reserved for training)",
+        "seed": 1,
+        "datasets": [{"generator": "lidar_street", "label": f"street {s}",
+                      "params": {"scans": scans, "layout_seed": s, "random_yaw": True}}
+                     for s in seeds],
+        "stages": {"detector": [{"method": "random"}]},
+        "metrics": ["repeatability"],
+    }
+    mpath = os.path.join(workdir, "manifest.json")
+    with open(mpath, "w") as f:
+        json.dump(manifest, f, indent=1)
+    out = os.path.join(workdir, "export")
+    subprocess.run([pcbench, "dataset", mpath, "--export", out], check=True,
+                   stdout=subprocess.DEVNULL)
+    clouds = []
+    folders = sorted(d for d in os.listdir(out) if os.path.isdir(os.path.join(out, d)))
+    for folder in folders:
+        names = sorted(f for f in os.listdir(os.path.join(out, folder))
+                       if f.endswith(".ply") and not f.endswith(".gt.ply"))
+        for name in names:
+            src = os.path.join(out, folder, name)
+            dst = src[:-4] + ".voxel.ply"
+            subprocess.run([pcbench, "apply", "voxel_grid", src, dst, "-p", f"leaf_m={leaf_m}"],
+                           check=True, stdout=subprocess.DEVNULL)
+            clouds.append(read_ply_xyz(dst))
+        log(f"data: exported {folder} ({len(names)} scans)")
+    return clouds
+
+
+def build(pcbench, seeds, scans, normal_radius_m, leaf_m, log):
+    """{xyz: [S] float32 [n,3] tensors, feat: [S] [n,4] tensors, info} for the scans of
+    `seeds`."""
+    torch.set_num_threads(1)  # small ops; a busy second core makes 2 threads 10x slower here
+    with tempfile.TemporaryDirectory(prefix="pcb-usip-data-") as work:
+        clouds = export_scans(pcbench, seeds, scans, leaf_m, work, log)
+    xyz, feat = [], []
+    t0 = time.time()
+    for i, c in enumerate(clouds):
+        p = torch.from_numpy(c)
+        xyz.append(p)
+        feat.append(normals_curvature(p, normal_radius_m))
+        if (i + 1) % 40 == 0 or i + 1 == len(clouds):
+            log(f"data: features of {i + 1}/{len(clouds)} scans ({time.time() - t0:.0f} s)")
+    h = hashlib.sha256()
+    for a, b in zip(xyz, feat):
+        h.update(a.numpy().tobytes())
+        h.update(b.numpy().tobytes())
+    info = {"generator": "lidar_street", "layout_seeds": list(seeds), "scans_per_seed": scans,
+            "random_yaw": True, "voxel_leaf_m": leaf_m, "normal_radius_m": normal_radius_m,
+            "points_per_scan": [int(len(c)) for c in clouds], "sha256": h.hexdigest()}
+    return {"xyz": xyz, "feat": feat, "info": info}
+
+
+def load_or_build(cache, **kw):
+    """The data of build(**kw), cached in `cache` (rebuilt when any setting differs)."""
+    key = json.dumps({k: v for k, v in kw.items() if k != "log"}, sort_keys=True)
+    if os.path.exists(cache):
+        data = torch.load(cache)
+        if data.get("key") == key:
+            kw["log"](f"data: {cache} (cached)")
+            return data
+    data = build(**kw)
+    data["key"] = key
+    os.makedirs(os.path.dirname(cache), exist_ok=True)
+    torch.save(data, cache + ".tmp")
+    os.replace(cache + ".tmp", cache)
+    return data
+
+
+if __name__ == "__main__":
+    sys.exit("run learned/usip/train.py (scripts/train usip)")

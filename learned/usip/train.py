@@ -1,0 +1,312 @@
+"""Trains the USIP detector on harness-made street scans and exports it as a TorchScript model
+with its card (models/usip/). Run through `scripts/train usip` (builds pcbench first).
+
+Resumable: a checkpoint every --checkpoint-every iterations in --work; a rerun with the same
+settings continues from it. Progress (losses, s/iteration, ETA) goes to stdout and --work/log.txt.
+"""
+import argparse
+import json
+import math
+import os
+import subprocess
+import sys
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(0, ROOT)
+
+import torch  # noqa: E402
+
+from learned.common.prims import farthest_point_sample, nearest  # noqa: E402
+from learned.usip import data as usip_data  # noqa: E402
+from learned.usip.losses import point_to_point, probabilistic_chamfer  # noqa: E402
+from learned.usip.model import UsipDetector  # noqa: E402
+
+
+def rot_z(theta):
+    c, s = torch.cos(theta), torch.sin(theta)
+    z, o = torch.zeros_like(c), torch.ones_like(c)
+    return torch.stack([c, -s, z, s, c, z, z, z, o], -1).reshape(-1, 3, 3)
+
+
+def clipped_noise(shape, std, clip, gen):
+    return (torch.randn(shape, generator=gen) * std).clamp(-clip, clip)
+
+
+def make_nodes(xyz, m, subset, gen):
+    """FPS of m nodes over a random `subset` fraction of each cloud, from a random start (the
+    random permutation makes index 0 a random point)."""
+    b, n, _ = xyz.shape
+    k = max(m, int(round(subset * n)))
+    perm = torch.stack([torch.randperm(n, generator=gen)[:k] for _ in range(b)])
+    sub = torch.gather(xyz, 1, perm.unsqueeze(-1).expand(b, k, 3))
+    idx = farthest_point_sample(sub, m)
+    return torch.gather(sub, 1, idx.unsqueeze(-1).expand(b, m, 3))
+
+
+def sample_batch(d, pairs, args, gen):
+    """A batch of training pairs (USIP's protocol, docs/learned.md §2.3): two independent random
+    N-point subsets of one scan, the same rotation about z and scale for both, then a random pose
+    (rotation about z, translation U(-0.5, 0.5)^3 m) for the second, per-cloud jitter of points
+    (N(0, 0.04) clipped at 0.12 m), features (N(0, 0.01) clipped at 0.05) and nodes. Returns the
+    clouds stacked [src..., dst...] and the true pose dst <- src."""
+    scans = torch.randint(len(d["xyz"]), (pairs,), generator=gen).tolist()
+    xs, fs = [], []
+    for _ in range(2):
+        for s in scans:
+            idx = usip_data.subset_indices(len(d["xyz"][s]), args.points, gen)
+            xs.append(d["xyz"][s][idx])
+            fs.append(d["feat"][s][idx])
+    xyz, feat = torch.stack(xs), torch.stack(fs)
+    r0 = rot_z(torch.rand(pairs, generator=gen) * 2 * math.pi).repeat(2, 1, 1)
+    scale = (0.9 + 0.2 * torch.rand(pairs, generator=gen)).repeat(2).reshape(-1, 1, 1)
+    r1 = rot_z(torch.rand(pairs, generator=gen) * 2 * math.pi)
+    t1 = torch.rand(pairs, 1, 3, generator=gen) - 0.5
+    xyz = scale * xyz @ r0.transpose(1, 2)
+    feat[:, :, :3] = feat[:, :, :3] @ r0.transpose(1, 2)
+    xyz[pairs:] = xyz[pairs:] @ r1.transpose(1, 2) + t1
+    feat[pairs:, :, :3] = feat[pairs:, :, :3] @ r1.transpose(1, 2)
+    nodes = make_nodes(xyz, args.nodes, args.node_subset, gen)
+    xyz = xyz + clipped_noise(xyz.shape, 0.04, 0.12, gen)
+    feat = feat + clipped_noise(feat.shape, 0.01, 0.05, gen)
+    nodes = nodes + clipped_noise(nodes.shape, 0.04, 0.12, gen)
+    return xyz, feat, nodes, r1, t1
+
+
+def losses(model, batch, lam):
+    xyz, feat, nodes, r1, t1 = batch
+    pairs = r1.shape[0]
+    kp, sigma = model(xyz, feat, nodes)
+    kp_src_in_dst = kp[:pairs] @ r1.transpose(1, 2) + t1
+    lc = probabilistic_chamfer(kp_src_in_dst, sigma[:pairs], kp[pairs:], sigma[pairs:])
+    lp = point_to_point(kp[:pairs], xyz[:pairs]) + point_to_point(kp[pairs:], xyz[pairs:])
+    return lc + lam * lp, lc, lp, kp, sigma
+
+
+def repeatability(kp, sigma, r1, t1, k, eps):
+    """Share of the k smallest-σ source keypoints whose nearest k smallest-σ destination
+    keypoint, after the true pose, is closer than eps (the relative repeatability)."""
+    pairs = r1.shape[0]
+    top_s = torch.topk(sigma[:pairs], k, largest=False)[1]
+    top_d = torch.topk(sigma[pairs:], k, largest=False)[1]
+    src = torch.gather(kp[:pairs], 1, top_s.unsqueeze(-1).expand(pairs, k, 3))
+    dst = torch.gather(kp[pairs:], 1, top_d.unsqueeze(-1).expand(pairs, k, 3))
+    d, _ = nearest(src @ r1.transpose(1, 2) + t1, dst)
+    return (d < eps).float().mean().item()
+
+
+def plot(history, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    it = [h["iter"] for h in history["train"]]
+    loss = [h["loss"] for h in history["train"]]
+    w = 20
+    smooth = [sum(loss[max(0, i - w + 1):i + 1]) / len(loss[max(0, i - w + 1):i + 1])
+              for i in range(len(loss))]
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ax.plot(it, loss, color="0.8", lw=0.6, label="training loss (per iteration)")
+    ax.plot(it, smooth, color="C0", label=f"training loss ({w}-iteration mean)")
+    ax.plot([h["iter"] for h in history["val"]], [h["loss"] for h in history["val"]], "o-",
+            color="C1", label="validation loss (held-out street)")
+    ax.set_xlabel("iteration")
+    ax.set_ylabel("L_c + λ L_p")
+    ax.set_title("USIP detector training")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--pcbench", default=os.path.join(ROOT, "build", "pcbench"),
+                    help="the pcbench binary that makes the data (default build/pcbench)")
+    ap.add_argument("--out", default=os.path.join(ROOT, "models", "usip"),
+                    help="model folder to write: usip.pt, README.md (card), loss.png, "
+                         "history.json (default models/usip)")
+    ap.add_argument("--work", default=os.path.join(ROOT, "build", "train", "usip"),
+                    help="data cache, checkpoints and log (default build/train/usip)")
+    ap.add_argument("--iters", type=int, default=1500, help="training iterations")
+    ap.add_argument("--pairs", type=int, default=4, help="pairs per batch (BN sees 2x)")
+    ap.add_argument("--lr", type=float, default=1e-3, help="Adam learning rate (halved at 50%% "
+                    "and 75%% of the iterations)")
+    ap.add_argument("--lam", type=float, default=1.0, help="point-to-point weight λ")
+    ap.add_argument("--points", type=int, default=8192, help="points per cloud N")
+    ap.add_argument("--nodes", type=int, default=256, help="nodes per cloud M")
+    ap.add_argument("--node-subset", type=float, default=0.25,
+                    help="nodes are FPS over this random fraction of the N points")
+    ap.add_argument("--normal-radius", type=float, default=0.9, help="feature radius (m)")
+    ap.add_argument("--leaf", type=float, default=0.3, help="voxel grid of the scans (m)")
+    ap.add_argument("--scans", type=int, default=40, help="scans per training street")
+    ap.add_argument("--val-scans", type=int, default=20, help="scans of the validation street")
+    ap.add_argument("--train-seeds", default=",".join(map(str, usip_data.TRAIN_SEEDS)),
+                    help="lidar_street layout seeds to train on (reserved range 9000-9999)")
+    ap.add_argument("--val-seeds", default=",".join(map(str, usip_data.VALIDATION_SEEDS)),
+                    help="layout seeds of the validation street(s)")
+    ap.add_argument("--val-pairs", type=int, default=16, help="validation pairs")
+    ap.add_argument("--val-every", type=int, default=100, help="validate every N iterations")
+    ap.add_argument("--checkpoint-every", type=int, default=25, help="checkpoint interval")
+    ap.add_argument("--seed", type=int, default=1, help="seed of data subsets, init, batches")
+    ap.add_argument("--threads", type=int, default=2, help="torch intra-op threads")
+    ap.add_argument("--minutes", type=float, default=0,
+                    help="stop (and export) after this much training time; 0 = no limit")
+    args = ap.parse_args()
+    torch.set_num_threads(args.threads)
+    os.makedirs(args.work, exist_ok=True)
+    logf = open(os.path.join(args.work, "log.txt"), "a")
+
+    def log(msg):
+        line = time.strftime("%H:%M:%S ") + msg
+        print(line, flush=True)
+        logf.write(line + "\n")
+        logf.flush()
+
+    train_seeds = [int(s) for s in args.train_seeds.split(",")]
+    val_seeds = [int(s) for s in args.val_seeds.split(",")]
+    for s in train_seeds + val_seeds:
+        if s not in usip_data.RESERVED_SEEDS:
+            sys.exit(f"train: layout seed {s} is outside the reserved training range 9000-9999")
+    if set(train_seeds) & set(val_seeds):
+        sys.exit("train: a validation street is also a training street")
+    common = dict(pcbench=args.pcbench, normal_radius_m=args.normal_radius, leaf_m=args.leaf,
+                  log=log)
+    t_data = time.time()
+    train = usip_data.load_or_build(os.path.join(args.work, "train.pt"), seeds=train_seeds,
+                                    scans=args.scans, **common)
+    val = usip_data.load_or_build(os.path.join(args.work, "val.pt"), seeds=val_seeds,
+                                  scans=args.val_scans, **common)
+    data_s = time.time() - t_data
+    torch.set_num_threads(args.threads)
+    vgen = torch.Generator().manual_seed(args.seed + 2000)
+    val_batches = [sample_batch(val, 4, args, vgen) for _ in range(args.val_pairs // 4)]
+
+    torch.manual_seed(args.seed)
+    model = UsipDetector()
+    opt = torch.optim.Adam(model.parameters(), lr=args.lr, betas=(0.9, 0.999))
+    gen = torch.Generator().manual_seed(args.seed)
+    history = {"train": [], "val": []}
+    start, train_s = 0, 0.0
+    ckpt = os.path.join(args.work, "checkpoint.pt")
+    settings = {k: v for k, v in vars(args).items()
+                if k not in ("minutes", "checkpoint_every", "out", "work", "pcbench", "threads")}
+    if os.path.exists(ckpt):
+        c = torch.load(ckpt)
+        if c["settings"] == settings:
+            model.load_state_dict(c["model"])
+            opt.load_state_dict(c["opt"])
+            gen.set_state(c["gen"])
+            history, start, train_s = c["history"], c["iter"], c["train_s"]
+            log(f"resumed at iteration {start} ({train_s / 60:.1f} min trained)")
+        else:
+            log("checkpoint has other settings: starting again")
+
+    def validate(it):
+        model.eval()
+        with torch.no_grad():
+            vals = [losses(model, b, args.lam) for b in val_batches]
+            rep = sum(repeatability(v[3], v[4], b[3], b[4], 128, 0.5)
+                      for v, b in zip(vals, val_batches)) / len(vals)
+        model.train()
+        entry = {"iter": it, "loss": sum(v[0].item() for v in vals) / len(vals),
+                 "lc": sum(v[1].item() for v in vals) / len(vals),
+                 "lp": sum(v[2].item() for v in vals) / len(vals), "rep128": rep}
+        history["val"].append(entry)
+        log(f"validation at {it}: loss {entry['loss']:.4f} (Lc {entry['lc']:.4f}, "
+            f"Lp {entry['lp']:.4f}), repeatability@128 (0.5 m) {rep:.3f}")
+
+    def save_checkpoint(it):
+        torch.save({"model": model.state_dict(), "opt": opt.state_dict(), "gen": gen.get_state(),
+                    "history": history, "iter": it, "train_s": train_s,
+                    "settings": settings}, ckpt + ".tmp")
+        os.replace(ckpt + ".tmp", ckpt)
+
+    if start == 0:
+        validate(0)
+    model.train()
+    stopped_early = False
+    it = start
+    for it in range(start + 1, args.iters + 1):
+        lr = args.lr * (0.5 if it > args.iters // 2 else 1.0) * (0.5 if it > 3 * args.iters // 4 else 1.0)
+        for g in opt.param_groups:
+            g["lr"] = lr
+        t0 = time.time()
+        batch = sample_batch(train, args.pairs, args, gen)
+        loss, lc, lp, _, sigma = losses(model, batch, args.lam)
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        dt = time.time() - t0
+        train_s += dt
+        history["train"].append({"iter": it, "loss": loss.item(), "lc": lc.item(),
+                                 "lp": lp.item(), "sigma_mean": sigma.mean().item(), "s": dt})
+        if it % 10 == 0:
+            rate = train_s / it
+            log(f"iter {it}/{args.iters} loss {loss.item():.4f} (Lc {lc.item():.4f}, "
+                f"Lp {lp.item():.4f}) σ mean {sigma.mean().item():.3f} lr {lr:g} "
+                f"{dt:.2f} s/iter, ETA {(args.iters - it) * rate / 60:.1f} min")
+        if it % args.val_every == 0 or it == args.iters:
+            validate(it)
+        if it % args.checkpoint_every == 0:
+            save_checkpoint(it)
+        if args.minutes and train_s > args.minutes * 60:
+            log(f"stopping at iteration {it}: --minutes {args.minutes} reached")
+            stopped_early = True
+            if history["val"][-1]["iter"] != it:
+                validate(it)
+            break
+    save_checkpoint(it)
+    export(model, args, history, train, val, it, stopped_early, train_s, data_s, log)
+
+
+def git_commit():
+    try:
+        return subprocess.run(["git", "-C", ROOT, "rev-parse", "HEAD"], capture_output=True,
+                              text=True, check=True).stdout.strip()
+    except Exception:  # noqa: BLE001 - not a git checkout
+        return "unknown"
+
+
+def export(model, args, history, train, val, iters, stopped_early, train_s, data_s, log):
+    os.makedirs(args.out, exist_ok=True)
+    model.eval()
+    frozen = torch.jit.freeze(torch.jit.script(model))
+    last = history["val"][-1]
+    tail = history["train"][-50:]
+    meta = {
+        "contract": "pcbench-learned/1", "kind": "detector", "name": "usip",
+        "torch_version": torch.__version__,
+        "inputs": {"xyz": "[1,N,3] float32", "feat": "[1,N,4] float32",
+                   "nodes": "[1,M,3] float32"},
+        "outputs": {"kp": "[1,M,3] float32", "score": "[1,M] float32, sigma (m)"},
+        "features": ["nx", "ny", "nz", "curv"], "score_order": "ascending",
+        "frame": "sensor", "units": "m",
+        "preprocess": {"points": args.points, "nodes": args.nodes,
+                       "node_subset": args.node_subset, "normal_radius_m": args.normal_radius},
+        "training": {"dataset": train["info"], "validation": val["info"],
+                     "data_hash": train["info"]["sha256"], "seed": args.seed, "iters": iters,
+                     "pairs_per_batch": args.pairs, "lr": args.lr, "lambda": args.lam,
+                     "wall_s": round(train_s, 1), "data_s": round(data_s, 1),
+                     "final_train_loss": sum(h["loss"] for h in tail) / len(tail),
+                     "final_val_loss": last["loss"], "final_val_rep128": last["rep128"],
+                     "stopped_early": stopped_early, "commit": git_commit()},
+        "deviations": [
+            "smaller network than the paper (c1 64, F2 256, point_k 32, node_k 8; 0.3 M "
+            "parameters against 1.2 M)",
+            "N 8192, M 256 (the paper: 16384, 512), kNN grouping (the paper's KITTI variant "
+            "groups by ball)",
+            "trained on simulated lidar_street scans (reserved layout seeds), not KITTI/Oxford",
+            "features: radius-PCA normals and curvature (r 0.9 m) on the N-point subset",
+            "lambda 1 (the KITTI default is 0.01; the Oxford run used 1)"],
+    }
+    path = os.path.join(args.out, "usip.pt")
+    torch.jit.save(frozen, path + ".tmp", _extra_files={"pcbench.json": json.dumps(meta)})
+    os.replace(path + ".tmp", path)
+    with open(os.path.join(args.out, "history.json"), "w") as f:
+        json.dump(history, f)
+    plot(history, os.path.join(args.out, "loss.png"))
+    log(f"exported {path} ({iters} iterations, {train_s / 60:.1f} min)")
+
+
+if __name__ == "__main__":
+    main()
