@@ -19,4 +19,9 @@ if(SYSTEM_PYTHON3)
   add_test(NAME ci_gate_py COMMAND ${SYSTEM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_ci_gate.py
            $<TARGET_FILE:pcbench> ${CMAKE_SOURCE_DIR})
   set_tests_properties(ci_gate_py PROPERTIES TIMEOUT 600)
+  # The USIP training code (learned/): primitives, losses, features vs the C++ normals kernel,
+  # the training/evaluation split, a tiny training run.
+  add_test(NAME learned_usip_py COMMAND ${SYSTEM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/learned/test_usip.py
+           $<TARGET_FILE:pcbench> ${CMAKE_SOURCE_DIR})
+  set_tests_properties(learned_usip_py PROPERTIES TIMEOUT 600 ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
 endif()

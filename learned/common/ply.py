@@ -44,3 +44,31 @@ def read_ply_xyz(path):
         else:
             raise ValueError(f"{path}: unsupported PLY format {fmt}")
     return np.stack([data["x"], data["y"], data["z"]], axis=1).astype(np.float32)
+
+
+def read_ply_props(path, names):
+    """Named vertex properties of a PLY file as a float32 [N, len(names)] array."""
+    with open(path, "rb") as f:
+        header, props, count, fmt, in_vertex = [], [], None, None, False
+        while True:
+            words = f.readline().decode("ascii", "replace").split()
+            if not words:
+                continue
+            if words[0] == "format":
+                fmt = words[1]
+            elif words[0] == "element":
+                in_vertex = words[1] == "vertex"
+                if in_vertex:
+                    count = int(words[2])
+            elif words[0] == "property" and in_vertex:
+                props.append((words[2], _TYPES[words[1]]))
+            elif words[0] == "end_header":
+                break
+        if fmt != "binary_little_endian":
+            raise ValueError(f"{path}: read_ply_props reads binary little-endian PLY only")
+        data = np.frombuffer(f.read(count * np.dtype(props).itemsize), dtype=np.dtype(props),
+                             count=count)
+    missing = [n for n in names if n not in data.dtype.names]
+    if missing:
+        raise ValueError(f"{path}: no vertex property {missing[0]}")
+    return np.stack([data[n] for n in names], axis=1).astype(np.float32)

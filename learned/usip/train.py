@@ -19,6 +19,7 @@ import torch  # noqa: E402
 
 from learned.common.prims import farthest_point_sample, nearest  # noqa: E402
 from learned.usip import data as usip_data  # noqa: E402
+from learned.usip.card import write_card  # noqa: E402
 from learned.usip.losses import point_to_point, probabilistic_chamfer  # noqa: E402
 from learned.usip.model import UsipDetector  # noqa: E402
 
@@ -205,7 +206,7 @@ def main():
         model.eval()
         with torch.no_grad():
             vals = [losses(model, b, args.lam) for b in val_batches]
-            rep = sum(repeatability(v[3], v[4], b[3], b[4], 128, 0.5)
+            rep = sum(repeatability(v[3], v[4], b[3], b[4], min(128, args.nodes), 0.5)
                       for v, b in zip(vals, val_batches)) / len(vals)
         model.train()
         entry = {"iter": it, "loss": sum(v[0].item() for v in vals) / len(vals),
@@ -305,6 +306,7 @@ def export(model, args, history, train, val, iters, stopped_early, train_s, data
     with open(os.path.join(args.out, "history.json"), "w") as f:
         json.dump(history, f)
     plot(history, os.path.join(args.out, "loss.png"))
+    write_card(args.out)
     log(f"exported {path} ({iters} iterations, {train_s / 60:.1f} min)")
 
 

@@ -1,0 +1,106 @@
+"""Writes the model card (README.md) of a trained USIP model folder from the metadata stored in
+its TorchScript file and its history.json: `python3 learned/usip/card.py models/usip`."""
+import json
+import os
+import sys
+
+import torch
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(0, ROOT)
+from learned.usip.model import UsipDetector  # noqa: E402
+
+
+def read_meta(path):
+    extra = {"pcbench.json": ""}
+    model = torch.jit.load(path, _extra_files=extra)
+    return model, json.loads(extra["pcbench.json"])
+
+
+def write_card(folder):
+    model, meta = read_meta(os.path.join(folder, "usip.pt"))
+    with open(os.path.join(folder, "history.json")) as f:
+        history = json.load(f)
+    t, pre = meta["training"], meta["preprocess"]
+    d, v = t["dataset"], t["validation"]
+    params = sum(p.numel() for p in UsipDetector().parameters())  # the frozen file has none
+    first_val, last_val = history["val"][0], history["val"][-1]
+    head = history["train"][:50]
+    lines = [
+        "# `usip` — USIP keypoint detector, trained here",
+        "",
+        "The USIP detector of papers/002 (Li & Lee, ICCV 2019) in a small version that trains on "
+        "this project's 2-core CPU within an hour: network and losses written for pcbench from "
+        "docs/learned.md (`learned/usip/model.py`, `losses.py`), trained by "
+        "`learned/usip/train.py` on simulated street scans the harness makes. **A baseline, not "
+        "a reproduction**: smaller network, fewer points and nodes, simulated data and a few "
+        "thousand pairs instead of KITTI's 20k pairs × hundreds of epochs.",
+        "",
+        "Run it as the detector `usip` (default model `usip/usip.pt`, i.e. this file): "
+        "`pcbench list methods` gives its parameters; docs/learned.md the contract.",
+        "",
+        "## Network",
+        f"- kNN variant of the feature-proposal network, {params:,} parameters (paper: "
+        "1,198,724): each node groups its 32 nearest points (coordinates relative to the node, "
+        "normal, curvature), PointNet 7→64→64→64, max, tile + concat, 128→64→64, max = F1 (64); "
+        "kNN module over the 8 nearest nodes: 67→128→128→128, max, tile + concat, "
+        "256→256→256, max = F2 (256); head 320→256→128→4 (last layer N(0, 1e-4), bias 0): "
+        "keypoint = node + offset, σ = softplus + 1e-3. BatchNorm + ReLU between layers.",
+        f"- Sizes at training and at inference: N = {pre['points']} points, M = {pre['nodes']} "
+        f"nodes (FPS over a random {pre['node_subset']:g} of the N points from a random start), "
+        "32 points per node, K = 8 nodes in the kNN module (the paper: N 16384, M 512, K 16: the "
+        "same K/M ratio).",
+        f"- A detector gives at most M = {pre['nodes']} keypoints per cloud: a K = 512 request "
+        f"(papers/002's largest) gets {pre['nodes']} detections and {512 - pre['nodes']} seeded "
+        "padding points (counted by the fixed-count protocol as `padded`); K ≤ "
+        f"{pre['nodes']} needs none unless the σ threshold or NMS removes detections.",
+        "- Selection: smallest σ first (the adapter returns response = −σ), optional NMS radius "
+        "and σ threshold (`nms_radius_m`, `sigma_max`; off by default).",
+        "",
+        "## Training data (kept apart from every evaluation)",
+        f"- `lidar_street` scans (64 beams, 2 cm range noise, random heading), layout seeds "
+        f"{d['layout_seeds']} × {d['scans_per_seed']} scans = {len(d['points_per_scan'])} scans "
+        "for training; validation: layout seed(s) "
+        f"{v['layout_seeds']} × {v['scans_per_seed']} scans. Layout seeds 9000–9999 are "
+        "reserved for training learned models: `tests/learned/test_usip.py` fails if a manifest "
+        "under `experiments/` evaluates on one (the evaluations use other streets).",
+        f"- Each scan through a {d['voxel_leaf_m']} m voxel grid (as the evaluation manifests do "
+        f"before their detectors), {min(d['points_per_scan'])}–{max(d['points_per_scan'])} "
+        f"points; normals and curvature at r = {d['normal_radius_m']} m on the whole scan "
+        "(learned/common/features.py, the C++ adapter's definition).",
+        "- Per pair (USIP's protocol): two independent random N-point subsets of one scan, one "
+        "rotation about z U(0, 2π) and scale U(0.9, 1.1) for both, then a random pose for the "
+        "second (rotation about z, translation U(−0.5, 0.5)³ m), jitter N(0, 0.04) clipped at "
+        "0.12 m on points and nodes, N(0, 0.01) clipped at 0.05 on the features.",
+        f"- Data hash (SHA-256 of the training clouds and features): `{t['data_hash']}`.",
+        "- Regenerate: `scripts/train usip` (makes the data with the harness, trains, exports "
+        "this folder; resumable).",
+        "",
+        "## Training",
+        f"- Loss L = L_c + λ (L_p(src) + L_p(dst)), probabilistic chamfer + point-to-point, "
+        f"λ = {t['lambda']:g}; Adam lr {t['lr']:g} (halved at 50 % and 75 % of the "
+        f"iterations), {t['pairs_per_batch']} pairs per batch (BatchNorm sees "
+        f"{2 * t['pairs_per_batch']} clouds), seed {t['seed']}.",
+        f"- {t['iters']} iterations = {t['iters'] * t['pairs_per_batch']} pairs"
+        + (" (stopped early by the time cap)" if t.get("stopped_early") else "") + ".",
+        f"- Wall time on this project's 2-core machine: {t['wall_s'] / 60:.1f} min training "
+        f"({t['wall_s'] / t['iters']:.2f} s per iteration, "
+        f"{t['iters'] * t['pairs_per_batch'] / t['wall_s']:.2f} pairs/s) plus "
+        f"{t['data_s'] / 60:.1f} min making the data; torch {meta['torch_version']}, 2 threads.",
+        f"- Losses: training {sum(h['loss'] for h in head) / len(head):.3f} (first 50 "
+        f"iterations) → {t['final_train_loss']:.3f} (last 50); validation (held-out street, "
+        f"fixed pairs) {first_val['loss']:.3f} at start → {last_val['loss']:.3f} (L_c "
+        f"{last_val['lc']:.3f}, L_p {last_val['lp']:.3f}).",
+        f"- Validation repeatability of the 128 smallest-σ keypoints (0.5 m, held-out street): "
+        f"{first_val['rep128']:.3f} untrained → {last_val['rep128']:.3f}.",
+        "- Loss curve: ![loss](loss.png)",
+        f"- Trained at commit `{t['commit']}`.",
+        "",
+        "## Deviations from the paper",
+    ] + [f"- {x}" for x in meta["deviations"]] + [""]
+    with open(os.path.join(folder, "README.md"), "w") as f:
+        f.write("\n".join(lines))
+
+
+if __name__ == "__main__":
+    write_card(sys.argv[1] if len(sys.argv) > 1 else "models/usip")

@@ -1,0 +1,207 @@
+#!/usr/bin/python3
+"""Tests of the USIP training code (learned/): primitives against brute force, losses against
+hand computations, features against the C++ normals kernel, the training/evaluation split, and a
+tiny training run that lowers the validation loss and exports a model that loads.
+Usage: test_usip.py PCBENCH_BINARY REPO_ROOT (as ctest runs it)."""
+import glob
+import json
+import math
+import os
+import subprocess
+import sys
+import tempfile
+import unittest
+
+PCBENCH = ROOT = None
+
+
+def setUpModule():
+    try:
+        import torch  # noqa: F401
+    except ImportError:
+        raise RuntimeError("python3-torch is missing: run scripts/setup")
+
+
+class Prims(unittest.TestCase):
+    def test_knn_and_nearest_against_brute_force(self):
+        import torch
+        from learned.common.prims import knn, nearest
+        g = torch.Generator().manual_seed(3)
+        ref = torch.rand(2, 300, 3, generator=g) * 10
+        q = torch.rand(2, 40, 3, generator=g) * 10
+        idx = knn(q, ref, 5)
+        d, j = nearest(q, ref)
+        for b in range(2):
+            for m in range(40):
+                dist = [math.dist(q[b, m].tolist(), ref[b, n].tolist()) for n in range(300)]
+                order = sorted(range(300), key=lambda n: dist[n])
+                self.assertEqual(idx[b, m].tolist(), order[:5])
+                self.assertEqual(int(j[b, m]), order[0])
+                self.assertAlmostEqual(float(d[b, m]), dist[order[0]], places=4)
+
+    def test_fps_against_a_naive_loop(self):
+        import torch
+        from learned.common.prims import farthest_point_sample
+        g = torch.Generator().manual_seed(4)
+        x = torch.rand(1, 200, 3, generator=g)
+        got = farthest_point_sample(x, 20, 7)[0].tolist()
+        pts = x[0].tolist()
+        chosen, mind = [7], [float("inf")] * 200
+        for _ in range(19):
+            last = pts[chosen[-1]]
+            mind = [min(mind[i], sum((a - b) ** 2 for a, b in zip(pts[i], last)))
+                    for i in range(200)]
+            chosen.append(max(range(200), key=lambda i: (mind[i], -i)))
+        self.assertEqual(got, chosen)
+
+
+class Losses(unittest.TestCase):
+    def test_probabilistic_chamfer_by_hand(self):
+        import torch
+        from learned.usip.losses import probabilistic_chamfer
+        src = torch.tensor([[[0.0, 0, 0], [1, 0, 0]]])
+        dst = torch.tensor([[[0.0, 0, 1], [3, 0, 0]]])
+        s_src = torch.tensor([[1.0, 2.0]])
+        s_dst = torch.tensor([[0.5, 1.0]])
+        # src0 -> dst0: d 1, s (1 + 0.5)/2 = 0.75: ln 0.75 + 1/0.75 = 1.045651
+        # src1 -> dst0: d sqrt(2), s (2 + 0.5)/2 = 1.25: ln 1.25 + 1.414214/1.25 = 1.354515
+        # dst0 -> src0: d 1, s 0.75: 1.045651
+        # dst1 -> src1: d 2, s (1 + 2)/2 = 1.5: ln 1.5 + 2/1.5 = 1.738798
+        want = (1.045651 + 1.354515) / 2 + (1.045651 + 1.738798) / 2
+        self.assertAlmostEqual(float(probabilistic_chamfer(src, s_src, dst, s_dst)), want, 5)
+
+    def test_point_to_point_by_hand(self):
+        import torch
+        from learned.usip.losses import point_to_point
+        kp = torch.tensor([[[0.0, 0, 0.5], [2, 0, 0]]])
+        pts = torch.tensor([[[0.0, 0, 0], [1, 0, 0], [0, 1, 0]]])
+        self.assertAlmostEqual(float(point_to_point(kp, pts)), (0.5 + 1.0) / 2, 6)
+
+
+def export_street(work, scans=1, seed=9001):
+    manifest = {"name": "t", "seed": 1, "datasets": [{"generator": "lidar_street", "params": {
+        "scans": scans, "layout_seed": seed}}], "stages": {"detector": [{"method": "random"}]},
+        "metrics": ["repeatability"]}
+    path = os.path.join(work, "m.json")
+    with open(path, "w") as f:
+        json.dump(manifest, f)
+    subprocess.run([PCBENCH, "dataset", path, "--export", os.path.join(work, "x")], check=True,
+                   stdout=subprocess.DEVNULL)
+    scan = os.path.join(work, "x", "0_lidar_street", "scan_000.ply")
+    vox = os.path.join(work, "v.ply")
+    subprocess.run([PCBENCH, "apply", "voxel_grid", scan, vox, "-p", "leaf_m=0.3"], check=True,
+                   stdout=subprocess.DEVNULL)
+    return vox
+
+
+class Features(unittest.TestCase):
+    def test_plane_and_isolated_point(self):
+        import torch
+        from learned.common.features import normals_curvature
+        xs = torch.arange(-5, 6, dtype=torch.float32) * 0.1
+        grid = torch.stack(torch.meshgrid(xs, xs, indexing="ij"), -1).reshape(-1, 2)
+        pts = torch.cat([grid, torch.full((grid.shape[0], 1), -1.0)], 1)
+        pts = torch.cat([pts, torch.tensor([[10.0, 10.0, 10.0]])])
+        f = normals_curvature(pts, 0.25)
+        # the plane z = -1 seen from the origin: normal +z, curvature 0
+        self.assertTrue(torch.allclose(f[:-1, :3], torch.tensor([0.0, 0, 1]).expand(121, 3),
+                                       atol=1e-6))
+        self.assertLess(float(f[:-1, 3].abs().max()), 1e-6)
+        self.assertEqual(f[-1].tolist(), [0.0, 0.0, 0.0, 0.0])  # fewer than 3 neighbours
+
+    def test_normals_match_the_cpp_kernel_on_a_street_scan(self):
+        import numpy as np
+        import torch
+        from learned.common.features import normals_curvature, radius_pairs
+        from learned.common.ply import read_ply_props, read_ply_xyz
+        with tempfile.TemporaryDirectory() as work:
+            vox = export_street(work)
+            out = os.path.join(work, "n.ply")
+            subprocess.run([PCBENCH, "apply", "normals", vox, out, "-p", "radius_m=0.9", "-p",
+                            "undefined=keep"], check=True, stdout=subprocess.DEVNULL)
+            pts = read_ply_xyz(vox)
+            cpp = read_ply_props(out, ["nx", "ny", "nz"])
+            self.assertTrue(np.array_equal(read_ply_xyz(out), pts))
+        ours = normals_curvature(torch.from_numpy(pts), 0.9)[:, :3].numpy()
+        undefined = np.isnan(cpp).any(1)
+        self.assertGreater(undefined.sum(), 0)  # the scan has isolated points
+        self.assertTrue((np.abs(ours[undefined]).sum(1) == 0).all())
+        angle = np.arccos(np.clip((ours * cpp).sum(1), -1, 1))
+        # The kernel's covariance is float: fits of a few nearly collinear points (lidar rings
+        # on the road) are ill-conditioned there and may tilt or flip their normal; with ten or
+        # more neighbours the two agree to float rounding.
+        i, _ = radius_pairs(torch.from_numpy(pts), 0.9)
+        many = (~undefined) & (np.bincount(i.numpy(), minlength=len(pts)) >= 10)
+        self.assertGreater(many.sum(), len(pts) // 2)
+        self.assertGreaterEqual((angle[many] < 1e-3).mean(), 0.999)
+        self.assertLess(angle[many].max(), 1e-2)
+        self.assertGreaterEqual((angle[~undefined] < 1e-3).mean(), 0.995)
+
+
+def lidar_street_seeds(manifest):
+    """The lidar_street layout seeds a manifest's datasets use (default 1)."""
+    with open(manifest) as f:
+        m = json.load(f)
+    return [d.get("params", {}).get("layout_seed", 1) for d in m.get("datasets", [])
+            if d.get("generator") == "lidar_street"]
+
+
+class Split(unittest.TestCase):
+    def test_no_experiment_evaluates_on_a_training_street(self):
+        from learned.usip import data
+        manifests = glob.glob(os.path.join(ROOT, "experiments", "**", "*.json"), recursive=True)
+        self.assertGreater(len(manifests), 10)
+        for s in data.TRAIN_SEEDS + data.VALIDATION_SEEDS:
+            self.assertIn(s, data.RESERVED_SEEDS)
+        for path in manifests:
+            for seed in lidar_street_seeds(path):
+                self.assertNotIn(seed, data.RESERVED_SEEDS, f"{path} evaluates on a "
+                                 f"lidar_street layout seed reserved for training ({seed})")
+
+    def test_the_check_sees_a_reserved_seed(self):
+        from learned.usip import data
+        with tempfile.NamedTemporaryFile("w", suffix=".json") as f:
+            json.dump({"datasets": [{"generator": "lidar_street", "params": {
+                "layout_seed": data.TRAIN_SEEDS[2]}}]}, f)
+            f.flush()
+            self.assertIn(lidar_street_seeds(f.name)[0], data.RESERVED_SEEDS)
+
+
+class Training(unittest.TestCase):
+    def test_a_tiny_run_lowers_the_loss_and_exports_a_model(self):
+        import torch
+        with tempfile.TemporaryDirectory() as work:
+            out = os.path.join(work, "model")
+            r = subprocess.run(
+                [sys.executable, os.path.join(ROOT, "learned", "usip", "train.py"), "--pcbench",
+                 PCBENCH, "--work", work, "--out", out, "--scans", "2", "--val-scans", "1",
+                 "--train-seeds", "9001", "--points", "1024", "--nodes", "32", "--iters", "40",
+                 "--val-every", "40", "--val-pairs", "8", "--threads", "1"],
+                capture_output=True, text=True, env=dict(os.environ, OMP_WAIT_POLICY="PASSIVE"))
+            self.assertEqual(r.returncode, 0, r.stdout[-2000:] + r.stderr[-2000:])
+            with open(os.path.join(out, "history.json")) as f:
+                h = json.load(f)
+            self.assertEqual([v["iter"] for v in h["val"]], [0, 40])
+            self.assertLess(h["val"][-1]["loss"], h["val"][0]["loss"])
+            for name in ("usip.pt", "README.md", "loss.png"):
+                self.assertTrue(os.path.exists(os.path.join(out, name)), name)
+            extra = {"pcbench.json": ""}
+            m = torch.jit.load(os.path.join(out, "usip.pt"), _extra_files=extra)
+            meta = json.loads(extra["pcbench.json"])
+            self.assertEqual((meta["contract"], meta["kind"]), ("pcbench-learned/1", "detector"))
+            self.assertEqual(meta["preprocess"]["points"], 1024)
+            g = torch.Generator().manual_seed(0)
+            kp, sigma = m(torch.rand(1, 1024, 3, generator=g), torch.rand(1, 1024, 4, generator=g),
+                          torch.rand(1, 32, 3, generator=g))
+            self.assertEqual([list(kp.shape), list(sigma.shape)], [[1, 32, 3], [1, 32]])
+            self.assertTrue(bool((sigma > 1e-3).all()))
+            # resumable: a rerun with the same settings continues and does no more iterations
+            r = subprocess.run(r.args, capture_output=True, text=True)
+            self.assertEqual(r.returncode, 0, r.stderr[-2000:])
+            self.assertIn("resumed at iteration 40", r.stdout)
+
+
+if __name__ == "__main__":
+    PCBENCH, ROOT = sys.argv[1], os.path.abspath(sys.argv[2])
+    sys.path.insert(0, ROOT)
+    unittest.main(argv=sys.argv[:1], verbosity=2)
