@@ -36,7 +36,8 @@ def subset_indices(n, points, gen):
 
 
 def export_scans(pcbench, seeds, scans, leaf_m, workdir, log):
-    """Voxelised scans (a list of float32 [n,3] arrays) of `scans` scans of each layout seed."""
+    """Voxelised scans (a list of float32 [n,3] arrays) of `scans` scans of each layout seed,
+    their poses (float64 4x4 T_world_scan) and their street (the layout seed)."""
     manifest = {
         "name": "usip_training_data",
         "description": "training scans of learned/usip (layout seeds reserved for training)",
@@ -53,9 +54,12 @@ def export_scans(pcbench, seeds, scans, leaf_m, workdir, log):
     out = os.path.join(workdir, "export")
     subprocess.run([pcbench, "dataset", mpath, "--export", out], check=True,
                    stdout=subprocess.DEVNULL)
-    clouds = []
-    folders = sorted(d for d in os.listdir(out) if os.path.isdir(os.path.join(out, d)))
-    for folder in folders:
+    clouds, poses, streets = [], [], []
+    folders = sorted((d for d in os.listdir(out) if os.path.isdir(os.path.join(out, d))),
+                     key=lambda d: int(d.split("_")[0]))
+    for seed, folder in zip(seeds, folders):
+        with open(os.path.join(out, folder, "poses.txt")) as f:
+            rows = {w[0]: w[1:] for w in (line.split() for line in f) if len(w) == 13}
         names = sorted(f for f in os.listdir(os.path.join(out, folder))
                        if f.endswith(".ply") and not f.endswith(".gt.ply"))
         for name in names:
@@ -64,8 +68,12 @@ def export_scans(pcbench, seeds, scans, leaf_m, workdir, log):
             subprocess.run([pcbench, "apply", "voxel_grid", src, dst, "-p", f"leaf_m={leaf_m}"],
                            check=True, stdout=subprocess.DEVNULL)
             clouds.append(read_ply_xyz(dst))
+            t = torch.eye(4, dtype=torch.float64)
+            t[:3, :] = torch.tensor([float(x) for x in rows[name[:-4]]]).reshape(3, 4)
+            poses.append(t)
+            streets.append(seed)
         log(f"data: exported {folder} ({len(names)} scans)")
-    return clouds
+    return clouds, poses, streets
 
 
 def build(pcbench, seeds, scans, normal_radius_m, leaf_m, log):
@@ -73,7 +81,7 @@ def build(pcbench, seeds, scans, normal_radius_m, leaf_m, log):
     `seeds`."""
     torch.set_num_threads(1)  # small ops; a busy second core makes 2 threads 10x slower here
     with tempfile.TemporaryDirectory(prefix="pcb-usip-data-") as work:
-        clouds = export_scans(pcbench, seeds, scans, leaf_m, work, log)
+        clouds, poses, streets = export_scans(pcbench, seeds, scans, leaf_m, work, log)
     xyz, feat = [], []
     t0 = time.time()
     for i, c in enumerate(clouds):
@@ -89,7 +97,7 @@ def build(pcbench, seeds, scans, normal_radius_m, leaf_m, log):
     info = {"generator": "lidar_street", "layout_seeds": list(seeds), "scans_per_seed": scans,
             "random_yaw": True, "voxel_leaf_m": leaf_m, "normal_radius_m": normal_radius_m,
             "points_per_scan": [int(len(c)) for c in clouds], "sha256": h.hexdigest()}
-    return {"xyz": xyz, "feat": feat, "info": info}
+    return {"xyz": xyz, "feat": feat, "poses": poses, "streets": streets, "info": info}
 
 
 def load_or_build(cache, **kw):

@@ -96,7 +96,7 @@ def repeatability(kp, sigma, r1, t1, k, eps):
     return (d < eps).float().mean().item()
 
 
-def plot(history, path):
+def plot(history, path, title="USIP detector training", ylabel="L_c + λ L_p"):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -111,8 +111,8 @@ def plot(history, path):
     ax.plot([h["iter"] for h in history["val"]], [h["loss"] for h in history["val"]], "o-",
             color="C1", label="validation loss (held-out street)")
     ax.set_xlabel("iteration")
-    ax.set_ylabel("L_c + λ L_p")
-    ax.set_title("USIP detector training")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
     ax.legend()
     fig.tight_layout()
     fig.savefig(path, dpi=110)
@@ -153,6 +153,7 @@ def main():
     ap.add_argument("--minutes", type=float, default=0,
                     help="stop (and export) after this much training time; 0 = no limit")
     args = ap.parse_args()
+    args.commit = git_commit()  # the code being trained (before later commits move HEAD)
     torch.set_num_threads(args.threads)
     os.makedirs(args.work, exist_ok=True)
     logf = open(os.path.join(args.work, "log.txt"), "a")
@@ -190,7 +191,8 @@ def main():
     start, train_s = 0, 0.0
     ckpt = os.path.join(args.work, "checkpoint.pt")
     settings = {k: v for k, v in vars(args).items()
-                if k not in ("minutes", "checkpoint_every", "out", "work", "pcbench", "threads")}
+                if k not in ("minutes", "checkpoint_every", "out", "work", "pcbench", "threads",
+                             "commit")}
     if os.path.exists(ckpt):
         c = torch.load(ckpt)
         if c["settings"] == settings:
@@ -290,7 +292,7 @@ def export(model, args, history, train, val, iters, stopped_early, train_s, data
                      "wall_s": round(train_s, 1), "data_s": round(data_s, 1),
                      "final_train_loss": sum(h["loss"] for h in tail) / len(tail),
                      "final_val_loss": last["loss"], "final_val_rep128": last["rep128"],
-                     "stopped_early": stopped_early, "commit": git_commit()},
+                     "stopped_early": stopped_early, "commit": args.commit},
         "deviations": [
             "smaller network than the paper (c1 64, F2 256, point_k 32, node_k 8; 0.3 M "
             "parameters against 1.2 M)",

@@ -78,6 +78,50 @@ class Losses(unittest.TestCase):
         self.assertAlmostEqual(float(point_to_point(kp, pts)), (0.5 + 1.0) / 2, 6)
 
 
+class DescriptorLosses(unittest.TestCase):
+    def test_saliency_weights_by_hand(self):
+        import torch
+        from learned.usip_desc.losses import saliency_weights
+        # ŵ = [1 - σ]_+ = 0.8, 0.5, 0 (σ 1.5 is above ξ); w = 3 ŵ / 1.3
+        w = saliency_weights(torch.tensor([[0.2, 0.5, 1.5]]), 1.0)
+        for got, want in zip(w[0].tolist(), [3 * 0.8 / 1.3, 3 * 0.5 / 1.3, 0.0]):
+            self.assertAlmostEqual(got, want, 6)
+        self.assertEqual(saliency_weights(torch.tensor([[2.0, 3.0]]), 1.0).tolist(), [[0, 0]])
+
+    def test_weighted_triplet_by_hand(self):
+        import torch
+        from learned.usip_desc.losses import weighted_triplet
+        f = torch.tensor([[[1.0, 0.0], [0.0, 1.0]]])
+        g = torch.tensor([[[0.6, 0.8], [1.0, 0.0], [0.0, -1.0]]])
+        pos, neg = torch.tensor([[1, 0]]), torch.tensor([[0, 2]])
+        valid = torch.tensor([[True, True]])
+        w = torch.tensor([[2.0, 0.5]])
+        # anchor 0: |f0 - g1| = 0, |f0 - g0| = sqrt(0.16 + 0.64) = 0.894427: [0 - 0.894427 +
+        # 0.2]_+ = 0; anchor 1: |f1 - g0| = sqrt(0.36 + 0.04) = 0.632456, |f1 - g2| = 2:
+        # [0.632456 - 2 + 0.2]_+ = 0 -> with margin 1.5: anchor 0 0.605573 (w 2), anchor 1
+        # 0.132456 (w 0.5): (2 * 0.605573 + 0.5 * 0.132456) / 2 valid anchors
+        self.assertAlmostEqual(float(weighted_triplet(f, g, pos, neg, valid, w, 0.2)), 0.0, 6)
+        self.assertAlmostEqual(float(weighted_triplet(f, g, pos, neg, valid, w, 1.5)),
+                               (2 * 0.605573 + 0.5 * 0.132456) / 2, 5)
+        valid = torch.tensor([[True, False]])
+        self.assertAlmostEqual(float(weighted_triplet(f, g, pos, neg, valid, w, 1.5)),
+                               2 * 0.605573, 5)
+
+    def test_pick_pairs(self):
+        import torch
+        from learned.usip_desc.losses import pick_pairs
+        a = torch.tensor([[[0.0, 0, 0], [10.0, 0, 0]]])
+        b = torch.tensor([[[0.1, 0, 0], [1.0, 0, 0], [5.0, 0, 0]]])
+        for seed in range(10):
+            pos, neg, valid = pick_pairs(a, b, 0.5, torch.Generator().manual_seed(seed))
+            self.assertEqual(int(pos[0, 0]), 0)  # 0.1 m away
+            self.assertIn(int(neg[0, 0]), (1, 2))  # farther than 0.5 m
+            self.assertEqual(valid[0].tolist(), [True, False])  # anchor 1: nothing within 0.5
+        hard = {int(pick_pairs(a, b, 0.5, torch.Generator().manual_seed(s))[1][0, 0])
+                for s in range(40)}
+        self.assertEqual(hard, {1, 2})  # both hard (nearest beyond rho, 1) and random picks
+
+
 def export_street(work, scans=1, seed=9001):
     manifest = {"name": "t", "seed": 1, "datasets": [{"generator": "lidar_street", "params": {
         "scans": scans, "layout_seed": seed}}], "stages": {"detector": [{"method": "random"}]},
@@ -199,6 +243,31 @@ class Training(unittest.TestCase):
             r = subprocess.run(r.args, capture_output=True, text=True)
             self.assertEqual(r.returncode, 0, r.stderr[-2000:])
             self.assertIn("resumed at iteration 40", r.stdout)
+            # the descriptor on that detector's keypoints, and on random keypoints
+            for keypoints in ("usip", "random"):
+                dout = os.path.join(work, "desc_" + keypoints)
+                r = subprocess.run(
+                    [sys.executable, os.path.join(ROOT, "learned", "usip_desc", "train.py"),
+                     "--pcbench", PCBENCH, "--keypoints", keypoints, "--detector",
+                     os.path.join(out, "usip.pt"), "--work", work, "--out", dout, "--scans", "2",
+                     "--val-scans", "2", "--train-seeds", "9001", "--kp", "32", "--iters", "30",
+                     "--val-every", "30", "--val-pairs", "2", "--threads", "1"],
+                    capture_output=True, text=True,
+                    env=dict(os.environ, OMP_WAIT_POLICY="PASSIVE"))
+                self.assertEqual(r.returncode, 0, r.stdout[-2000:] + r.stderr[-2000:])
+                name = "usip_desc" if keypoints == "usip" else "usip_desc_rs"
+                with open(os.path.join(dout, "history.json")) as f:
+                    h = json.load(f)
+                self.assertLess(sum(x["loss"] for x in h["train"][-10:]),
+                                sum(x["loss"] for x in h["train"][:10]), keypoints)
+                extra = {"pcbench.json": ""}
+                d = torch.jit.load(os.path.join(dout, name + ".pt"), _extra_files=extra)
+                meta = json.loads(extra["pcbench.json"])
+                self.assertEqual((meta["kind"], meta["dim"]), ("descriptor", 32))
+                desc = d(torch.rand(1, 500, 3, generator=g) * 5,
+                         torch.rand(1, 500, 4, generator=g), torch.rand(1, 7, 3, generator=g))
+                self.assertEqual(list(desc.shape), [1, 7, 32])
+                self.assertTrue(torch.allclose(desc.norm(dim=-1), torch.ones(1, 7), atol=1e-5))
 
 
 if __name__ == "__main__":
