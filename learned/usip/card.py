@@ -92,7 +92,9 @@ def write_card(folder):
         f"fixed pairs) {first_val['loss']:.3f} at start → {last_val['loss']:.3f} (L_c "
         f"{last_val['lc']:.3f}, L_p {last_val['lp']:.3f}).",
         f"- Validation repeatability of the 128 smallest-σ keypoints (0.5 m, held-out street): "
-        f"{first_val['rep128']:.3f} untrained → {last_val['rep128']:.3f}.",
+        f"{first_val['rep128']:.3f} untrained → {last_val['rep128']:.3f}"
+        + (f"; 128 random FPS nodes of the same clouds (no network): "
+           f"{t['val_rep128_nodes']:.3f}" if "val_rep128_nodes" in t else "") + ".",
         "- Loss curve: ![loss](loss.png)",
         f"- Trained at commit `{t['commit']}`.",
         "",
