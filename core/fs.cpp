@@ -77,8 +77,10 @@ std::string repository_root() {
         std::error_code ec;
         fs::path dir = fs::read_symlink("/proc/self/exe", ec).parent_path();
         for (; !ec && !dir.empty(); dir = dir.parent_path()) {
-            if (fs::is_regular_file(dir / "experiments" / "quickstart.json", ec) &&
-                fs::is_regular_file(dir / "harness" / "main.cpp", ec))
+            // Own error codes: a missing file sets one (ENOENT), which must not end the walk up.
+            std::error_code missing;
+            if (fs::is_regular_file(dir / "experiments" / "quickstart.json", missing) &&
+                fs::is_regular_file(dir / "harness" / "main.cpp", missing))
                 return dir.string();
             if (dir == dir.root_path()) break;
         }
