@@ -27,6 +27,8 @@ find_package(Threads REQUIRED)
 find_package(MPI QUIET COMPONENTS C)
 find_package(PCL 1.13 REQUIRED COMPONENTS common io filters search kdtree surface features keypoints registration sample_consensus)
 find_package(Open3D REQUIRED)
+# LibTorch (Debian libtorch-dev) for the TorchScript runtime of methods/learned/ only.
+find_package(Torch REQUIRED)
 # CGAL is header-only, but its exact number types call libgmp (libgmp-dev comes with libcgal-dev).
 find_library(GMP_LIBRARY gmp REQUIRED)
 
@@ -50,6 +52,10 @@ add_custom_target(pcb_build_info
 file(GLOB PCB_SOURCES CONFIGURE_DEPENDS
   core/*.cpp kernels/*/*.cpp methods/*/*.cpp metrics/*.cpp datasets/*.cpp harness/*.cpp)
 list(FILTER PCB_SOURCES EXCLUDE REGEX ".*/harness/main\\.cpp$")
+# The TorchScript runtime (the one file that includes LibTorch) builds apart: only it sees
+# LibTorch's headers and flags, so everything else compiles (and hits ccache) as without it.
+set(PCB_TORCH_SOURCES ${CMAKE_SOURCE_DIR}/methods/learned/torchscript_runtime.cpp)
+list(REMOVE_ITEM PCB_SOURCES ${PCB_TORCH_SOURCES})
 
 # One object library: self-registering adapters stay linked (a static archive would drop them).
 add_library(pcb_objects OBJECT ${PCB_SOURCES} ${PCB_BUILD_INFO})
@@ -69,6 +75,15 @@ set_source_files_properties(kernels/fpfh/fpfh_kernel.cpp PROPERTIES
 # The normals candidate loop likewise (its lane selects vectorise; no reassociation, no FMA).
 set_source_files_properties(kernels/normals/normals_kernel.cpp PROPERTIES
   COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
+
+add_library(pcb_torch OBJECT ${PCB_TORCH_SOURCES})
+target_include_directories(pcb_torch PRIVATE ${CMAKE_SOURCE_DIR})
+target_compile_options(pcb_torch PRIVATE ${PCB_WARNINGS})
+target_link_libraries(pcb_torch PRIVATE Eigen3::Eigen nlohmann_json::nlohmann_json torch)
+# Whatever links pcb_objects gets the runtime's object and links LibTorch, without its compile
+# flags (LINK_ONLY).
+target_sources(pcb_objects INTERFACE $<TARGET_OBJECTS:pcb_torch>)
+target_link_libraries(pcb_objects INTERFACE $<LINK_ONLY:torch>)
 
 add_executable(pcbench harness/main.cpp)
 target_compile_options(pcbench PRIVATE ${PCB_WARNINGS})

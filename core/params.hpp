@@ -44,8 +44,9 @@ Constraint one_of_lazy(std::function<std::vector<std::string>()> choices, std::s
 /// Whether a string parameter names files whose content enters the run id (harness/
 /// content_files.hpp): a shell `command` (its words that name a file under the repository or the
 /// manifest's folder: scripts, models; not system programs) or a comma-separated `file_list`
-/// (each must exist).
-enum class ParamContent { none, command, file_list };
+/// (each must exist), or a `model` path (a TorchScript model: absolute, else relative to
+/// $PCB_MODELS_DIR or the repository's models/ folder, core/model_path.hpp).
+enum class ParamContent { none, command, file_list, model };
 
 struct ParamSpec {
     std::string name;

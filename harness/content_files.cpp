@@ -6,6 +6,7 @@
 #include "core/fs.hpp"
 #include "core/hash.hpp"
 #include "core/memo.hpp"
+#include "core/model_path.hpp"
 
 namespace pcb {
 
@@ -88,6 +89,21 @@ json named_file_hashes(const std::vector<ParamSpec>& specs, const Params& params
     for (const auto& spec : specs) {
         if (spec.content == ParamContent::none || !params.values().contains(spec.name)) continue;
         const std::string value = params.str(spec.name);
+        if (spec.content == ParamContent::model) {
+            // The runtime's own resolution (PCB_MODELS_DIR, else the repository's models/), so
+            // the hash is that of the file the run loads. Keyed by the value as written: the run
+            // id is the same on every machine with the same model. A model that is not there
+            // (yet) names no file: its run fails, naming the path it tried.
+            if (value.empty()) continue;
+            std::string path;
+            try {
+                path = resolve_model_path(value);
+            } catch (const Error&) {
+                continue;  // relative without a models folder: the run fails and says so
+            }
+            if (regular_file(path)) files[value] = file_sha256(path);
+            continue;
+        }
         if (spec.content == ParamContent::command) {
             const std::string repo = repository_root();
             for (const auto& w : command_words(value)) {

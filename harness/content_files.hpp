@@ -13,6 +13,9 @@
 // - A `file_list` parameter (ParamContent::file_list, e.g. external methods' `files`): comma-
 //   separated paths, each relative to the working directory or else to the manifest's folder;
 //   each must be a regular file (else a ManifestError naming the parameter).
+// - A `model` parameter (ParamContent::model, the learned methods'): the path resolved as the
+//   runtime resolves it (core/model_path.hpp: absolute as given, else under $PCB_MODELS_DIR or the
+//   repository's models/). A missing model enters nothing; the run then fails naming the path.
 // Keys are the paths as written in the manifest; values the SHA-256 of the content.
 #pragma once
 

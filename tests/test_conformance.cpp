@@ -14,6 +14,7 @@
 #include "core/io.hpp"
 #include "core/random.hpp"
 #include "core/registry.hpp"
+#include "learned_models.hpp"
 #include "test_util.hpp"
 
 namespace pcb {
@@ -50,8 +51,14 @@ Params defaults(const std::vector<ParamSpec>& specs) {
 // The external methods (methods/external/) have no default command: here they run the test
 // scripts of tests/data/external/ (pure python3), every other parameter at its default. The
 // scripts are deterministic in {seed}; the filter's keeps every field (ASCII PLY in and out).
+// The learned methods (methods/learned/) run a tiny model of tests/learned/make_tiny_models.py
+// (usip and usip_desc too: their default models are trained separately).
 json conformance_given(const std::string& method) {
     const std::string py = test::py_prefix();
+    if (method == "torchscript_detector" || method == "usip")
+        return {{"model", test::tiny_model("det_shift")}};
+    if (method == "torchscript_descriptor" || method == "usip_desc")
+        return {{"model", test::tiny_model("desc_known")}};
     static const std::map<std::string, json> given = {
         {"external_filter",
          {{"command", py + "every_second.py {input} {output}"}, {"output_format", "ply"}}},
@@ -188,14 +195,16 @@ void check_aligner(const MethodInfo& info) {
 }
 
 // A method's file lives in the folder of its kind (methods/filters/, methods/detectors/, ...),
-// or in the folder of what it wraps when that serves several kinds (methods/external/); methods
+// or in the folder of what it wraps when that serves several kinds (methods/external/,
+// methods/learned/); methods
 // the tests register for themselves live in tests/.
 TEST(Conformance, EveryMethodLivesInTheFolderOfItsKind) {
     for (const auto& [name, info] : Registry::get().methods()) {
         const std::string& src = info.source;
         const bool in_kind =
             src.find(std::string("/methods/") + plural(info.kind()) + "/") != std::string::npos;
-        const bool multi_kind = src.find("/methods/external/") != std::string::npos;
+        const bool multi_kind = src.find("/methods/external/") != std::string::npos ||
+                                src.find("/methods/learned/") != std::string::npos;
         const bool test_only = src.find("/tests/") != std::string::npos;
         EXPECT_TRUE(in_kind || multi_kind || test_only)
             << name << " (" << to_string(info.kind()) << ") is registered in " << src;

@@ -4,6 +4,7 @@
 // brute force.
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <string>
 #include <utility>
 #include <vector>
@@ -13,6 +14,7 @@
 #include "core/registry.hpp"
 #include "harness/identity.hpp"
 #include "harness/manifest.hpp"
+#include "test_util.hpp"
 
 namespace pcb {
 namespace {
@@ -74,6 +76,37 @@ TEST(Identity, RunIdIsTheSha256OfTheCanonicalJson) {
     EXPECT_EQ(run_id(key, 7, with_file), "a8d15f19291a96da");
     with_file[0].files = {{"a.py", sha256_hex("print(2)\n")}};
     EXPECT_NE(run_id(key, 7, with_file), "a8d15f19291a96da");
+}
+
+// A learned method's model enters the run id by content under the path as written: the same
+// model file under another models folder (another machine: PCB_MODELS_DIR elsewhere) gives the
+// same run id, another content under the same name another run id, and an absolute path is
+// hashed as is.
+TEST(Identity, ModelContentEntersTheRunIdUnderThePathAsWritten) {
+    const test::TempDir here, there, other;
+    for (const auto* d : {&here, &there}) test::write_text(d->file("m.pt"), "model one");
+    test::write_text(other.file("m.pt"), "model two");
+    const ojson m = ojson::parse(R"({"name": "t", "seed": 3,
+        "dataset": {"generator": "mesh_sample", "params": {"mesh": "bunny00", "points": 200,
+                    "gt_points": 200}},
+        "stages": {"kp": [{"method": "torchscript_detector", "params": {"model": "m.pt"}}]},
+        "metrics": ["points_out"]})");
+    const char* old = std::getenv("PCB_MODELS_DIR");
+    const std::string saved = old ? old : "";
+    auto plan_in = [&](const test::TempDir& d) {
+        ::setenv("PCB_MODELS_DIR", d.path.c_str(), 1);
+        return make_plan(m, "t.json");
+    };
+    const Plan a = plan_in(here), b = plan_in(there), c = plan_in(other);
+    old ? ::setenv("PCB_MODELS_DIR", saved.c_str(), 1) : ::unsetenv("PCB_MODELS_DIR");
+    ASSERT_EQ(a.runs.size(), 1u);
+    EXPECT_EQ(a.runs[0].stages[0].files, (json{{"m.pt", sha256_hex("model one")}}));
+    EXPECT_EQ(a.runs[0].run_id, b.runs[0].run_id);
+    EXPECT_NE(a.runs[0].run_id, c.runs[0].run_id);
+    ojson absolute = m;
+    absolute["stages"]["kp"][0]["params"]["model"] = other.file("m.pt");
+    const Plan d = make_plan(absolute, "t.json");
+    EXPECT_EQ(d.runs[0].stages[0].files, (json{{other.file("m.pt"), sha256_hex("model two")}}));
 }
 
 // The metric list is not part of the run id: a metric added to a manifest keeps every run id (the
