@@ -52,9 +52,11 @@ add_custom_target(pcb_build_info
 file(GLOB PCB_SOURCES CONFIGURE_DEPENDS
   core/*.cpp kernels/*/*.cpp methods/*/*.cpp metrics/*.cpp datasets/*.cpp harness/*.cpp)
 list(FILTER PCB_SOURCES EXCLUDE REGEX ".*/harness/main\\.cpp$")
-# The TorchScript runtime (the one file that includes LibTorch) builds apart: only it sees
-# LibTorch's headers and flags, so everything else compiles (and hits ccache) as without it.
-set(PCB_TORCH_SOURCES ${CMAKE_SOURCE_DIR}/methods/learned/torchscript_runtime.cpp)
+# LibTorch's one translation unit builds as a module of its own, libpcb_torch.so, that the
+# TorchScript runtime (methods/learned/torchscript_runtime.cpp) opens on the first model load:
+# only it sees LibTorch's headers and flags, and a process that runs no learned stage never loads
+# LibTorch (linked in, its operator registration would add ~1-2 s to every pcbench start).
+set(PCB_TORCH_SOURCES ${CMAKE_SOURCE_DIR}/methods/learned/torch_module.cpp)
 list(REMOVE_ITEM PCB_SOURCES ${PCB_TORCH_SOURCES})
 
 # One object library: self-registering adapters stay linked (a static archive would drop them).
@@ -76,18 +78,20 @@ set_source_files_properties(kernels/fpfh/fpfh_kernel.cpp PROPERTIES
 set_source_files_properties(kernels/normals/normals_kernel.cpp PROPERTIES
   COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
 
-add_library(pcb_torch OBJECT ${PCB_TORCH_SOURCES})
+add_library(pcb_torch MODULE ${PCB_TORCH_SOURCES})
+set_target_properties(pcb_torch PROPERTIES PREFIX "lib" LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}
+                                           CXX_VISIBILITY_PRESET hidden)
 target_include_directories(pcb_torch PRIVATE ${CMAKE_SOURCE_DIR})
 target_compile_options(pcb_torch PRIVATE ${PCB_WARNINGS})
-target_link_libraries(pcb_torch PRIVATE Eigen3::Eigen nlohmann_json::nlohmann_json torch)
-# Whatever links pcb_objects gets the runtime's object and links LibTorch, without its compile
-# flags (LINK_ONLY).
-target_sources(pcb_objects INTERFACE $<TARGET_OBJECTS:pcb_torch>)
-target_link_libraries(pcb_objects INTERFACE $<LINK_ONLY:torch>)
+target_link_libraries(pcb_torch PRIVATE torch)
+target_link_libraries(pcb_objects PUBLIC ${CMAKE_DL_LIBS})
+set_source_files_properties(methods/learned/torchscript_runtime.cpp PROPERTIES
+  COMPILE_DEFINITIONS "PCB_TORCH_MODULE_PATH=\"$<TARGET_FILE:pcb_torch>\"")
 
 add_executable(pcbench harness/main.cpp)
 target_compile_options(pcbench PRIVATE ${PCB_WARNINGS})
 target_link_libraries(pcbench PRIVATE pcb_objects)
+add_dependencies(pcbench pcb_torch)  # opened at run time (pcb_tests depends on pcbench)
 
 if(PCB_BUILD_TESTS)
   enable_testing()

@@ -205,7 +205,7 @@ TEST(LearnedRuntime, BrokenModelsAreFailedRunsNotCrashes) {
     test::write_text(dir.file("m.json"), manifest.dump());
     RunOptions opt;
     opt.out_dir = dir.file("out");
-    opt.jobs = 1;
+    opt.jobs = 2;  // worker processes, each opening libpcb_torch.so for itself
     opt.progress = false;
     const RunSummary s = run_plan(load_plan(dir.file("m.json")), opt);
     EXPECT_EQ(s.ok, 1u);
@@ -220,6 +220,19 @@ TEST(LearnedRuntime, BrokenModelsAreFailedRunsNotCrashes) {
         EXPECT_HAS(r.error.value_or(""), test::tiny_models_dir());
     }
     EXPECT_EQ(failed, 6u);
+    // Without the LibTorch module every learned run fails saying so; the CLI exits non-zero.
+    const test::CommandResult r =
+        test::run_command({"/usr/bin/env", "PCB_TORCH_MODULE=/nonexistent/libpcb_torch.so", PCB_CLI,
+                           "run", dir.file("m.json"), "--out", dir.file("out2"), "-q"});
+    EXPECT_NE(r.status, 0);
+    const auto records = load_records(dir.file("out2"));
+    EXPECT_EQ(records.size(), 7u);
+    for (const auto& [id, rec] : records) {
+        EXPECT_EQ(rec.status, "failed");
+        if (rec.error->find("not_there") == std::string::npos) {  // fails before loading
+            EXPECT_HAS(rec.error.value_or(""), "libpcb_torch.so could not be loaded");
+        }
+    }
 }
 
 // The detector's keypoints are the model's (kp = node + 0.1, sigma = 1 + node.x) at the nodes

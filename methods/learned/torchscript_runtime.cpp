@@ -1,13 +1,11 @@
-// The one translation unit that includes LibTorch (see torchscript_runtime.hpp).
+// The runtime, LibTorch-free: LibTorch itself is behind libpcb_torch.so (torch_module.hpp),
+// opened on the first model load.
 #include "methods/learned/torchscript_runtime.hpp"
 
-#include <ATen/Parallel.h>
 #include <dlfcn.h>
-#include <torch/csrc/jit/python/update_graph_executor_opt.h>
-#include <torch/csrc/jit/runtime/graph_executor.h>
-#include <torch/script.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <mutex>
@@ -16,130 +14,100 @@
 #include "core/fs.hpp"
 #include "core/hash.hpp"
 #include "core/model_path.hpp"
-#include "core/omp_scope.hpp"
+#include "methods/learned/torch_module.hpp"
 
 namespace pcb::learned {
 
 namespace fs = std::filesystem;
 
 struct Model::Impl {
-    torch::jit::Module module;
+    void* module = nullptr;  // torch_module's handle
     ModelMeta meta;
     std::string path, sha256;
 };
 
 namespace {
 
-std::mutex& call_mutex() {  // LibTorch's and OpenBLAS's thread counts are process-wide
-    static std::mutex m;
-    return m;
-}
-
-// The first line of a LibTorch message, without its C++ backtrace.
-std::string torch_message(const std::exception& e) {
-    const auto* c10 = dynamic_cast<const c10::Error*>(&e);
-    std::string s = c10 ? c10->what_without_backtrace() : e.what();
-    const size_t nl = s.find('\n');
-    return nl == std::string::npos ? s : s.substr(0, nl);
-}
-
-// OpenBLAS (Debian's libblas.so.3 alternative for LibTorch's Linear/matmul) keeps its own pool;
-// looked up at run time like OmpThreadsScope (absent with another BLAS: a no-op).
-class BlasThreadsScope {
-public:
-    explicit BlasThreadsScope(int threads)
-        : set_(reinterpret_cast<void (*)(int)>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))),
-          get_(reinterpret_cast<int (*)()>(dlsym(RTLD_DEFAULT, "openblas_get_num_threads"))) {
-        if (!set_ || !get_) return;
-        previous_ = get_();
-        set_(std::max(threads, 1));
-    }
-    ~BlasThreadsScope() {
-        if (set_ && get_) set_(previous_);
-    }
-    BlasThreadsScope(const BlasThreadsScope&) = delete;
-    BlasThreadsScope& operator=(const BlasThreadsScope&) = delete;
-
-private:
-    void (*set_)(int);
-    int (*get_)();
-    int previous_ = 1;
-};
-
-// Runs `forward` on one thread: one intra-op (LibTorch/OpenMP) and one OpenBLAS thread, both
-// restored afterwards, and one inter-op thread. Measured (tests/test_learned_runtime.cpp, Debian
-// LibTorch 1.13 + OpenBLAS 0.3.21): 2 LibTorch intra-op threads gave bitwise the outputs of 1 on
-// a Linear/conv1d/matmul/topk/max model, but 2 OpenBLAS threads did not (its sgemm splits the
-// work differently), and another model's reductions could split by thread count too; so a stage's
-// `threads` is not used for the call, and results never depend on it. Also in inference mode and
-// without the graph executor's optimisation passes (the profiling executor would otherwise swap
-// in fused kernels after a few calls, so a model's first call and its third could differ in the
-// last bit).
-c10::IValue call_forward(const Model::Impl& m, std::vector<c10::IValue> inputs) {
-    static std::once_flag interop;
-    std::call_once(interop, [] {
-        try {
-            at::set_num_interop_threads(1);  // allowed once per process, before parallel work
-        } catch (const std::exception&) {    // already started (another LibTorch user): keep it
+// libpcb_torch.so: $PCB_TORCH_MODULE when set, else beside the executable (build/pcbench), one
+// folder up (build/tests/pcb_tests), in ../lib/pcbench (an installed binary), else where this
+// build put it.
+const torch_module::Api& torch_api() {
+    static const torch_module::Api* api = [] {
+        std::vector<std::string> tried;
+        if (const char* env = std::getenv("PCB_TORCH_MODULE"); env && *env) {
+            tried.push_back(env);
+        } else {
+            std::error_code ec;
+            const fs::path exe = fs::read_symlink("/proc/self/exe", ec).parent_path();
+            for (const fs::path& p : {exe / "libpcb_torch.so", exe / ".." / "libpcb_torch.so",
+                                      exe / ".." / "lib" / "pcbench" / "libpcb_torch.so"})
+                tried.push_back(p.lexically_normal().string());
+            tried.push_back(PCB_TORCH_MODULE_PATH);
         }
-    });
-    const std::lock_guard<std::mutex> lock(call_mutex());
-    const OmpThreadsScope omp(1);
-    const BlasThreadsScope blas(1);
-    at::set_num_threads(1);
-    const torch::jit::GraphOptimizerEnabledGuard no_passes(false);
-    const c10::InferenceMode inference;
-    try {
-        return const_cast<torch::jit::Module&>(m.module).forward(std::move(inputs));
-    } catch (const std::exception& e) {
-        throw Error(m.path + ": forward failed: " + torch_message(e));
-    }
+        std::string errors;
+        for (const auto& path : tried) {
+            std::error_code ec;
+            if (!fs::exists(path, ec)) continue;
+            void* lib = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
+            if (!lib) {
+                errors += std::string("; ") + dlerror();
+                continue;
+            }
+            using Entry = const torch_module::Api* (*)();
+            const auto entry = reinterpret_cast<Entry>(dlsym(lib, torch_module::kEntry));
+            if (entry && entry()->version == torch_module::kVersion) return entry();
+            errors += "; " + path + ": no " + torch_module::kEntry + " of version " +
+                      std::to_string(torch_module::kVersion);
+        }
+        std::string list;
+        for (const auto& t : tried) list += (list.empty() ? "" : ", ") + t;
+        throw Error("the TorchScript runtime libpcb_torch.so could not be loaded (looked for " +
+                    list + errors +
+                    "): build it (ninja pcb_torch), or set PCB_TORCH_MODULE to its path");
+    }();
+    return *api;
 }
 
-at::Tensor input_tensor(const std::vector<float>& values, int64_t rows, int64_t cols,
-                        const std::string& file, const char* name) {
+torch_module::Tensor input_tensor(const std::vector<float>& values, int64_t rows, int64_t cols,
+                                  const std::string& file, const char* name) {
     if (static_cast<int64_t>(values.size()) != rows * cols)
         throw Error(file + ": input '" + name + "' has " + std::to_string(values.size()) +
                     " values, expected " + std::to_string(rows * cols));
-    // from_blob does not copy; the contract says forward never modifies its inputs, and the
-    // clone keeps a model that does from writing into the caller's vector.
-    return torch::from_blob(const_cast<float*>(values.data()), {1, rows, cols}, torch::kFloat32)
-        .clone();
+    return {true, "Float", {1, rows, cols}, values};
 }
 
-std::string shape_of(const at::Tensor& t) {
+std::string shape_text(const std::vector<int64_t>& shape) {
     std::string s = "[";
-    for (int64_t d = 0; d < t.dim(); ++d) s += (d ? "," : "") + std::to_string(t.size(d));
+    for (size_t d = 0; d < shape.size(); ++d) s += (d ? "," : "") + std::to_string(shape[d]);
     return s + "]";
 }
 
-// Checks one output tensor (dtype, device, shape, finite) and returns its values, row-major.
-std::vector<float> output_values(const c10::IValue& v, const std::vector<int64_t>& shape,
+// Checks one output (a tensor, float32, of `shape`, finite) and returns its values, row-major.
+std::vector<float> output_values(const torch_module::Tensor& t, const std::vector<int64_t>& shape,
                                  const std::string& file, const std::string& name) {
-    if (!v.isTensor()) throw Error(file + ": output '" + name + "' is not a tensor");
-    at::Tensor t = v.toTensor();
-    std::string want = "[";
-    for (size_t d = 0; d < shape.size(); ++d) want += (d ? "," : "") + std::to_string(shape[d]);
-    want += "]";
-    if (t.sizes().vec() != shape)
-        throw Error(file + ": output '" + name + "' has shape " + shape_of(t) + ", expected " +
-                    want);
-    if (t.scalar_type() != torch::kFloat32)
-        throw Error(file + ": output '" + name + "' has dtype " +
-                    std::string(c10::toString(t.scalar_type())) + ", expected Float (float32)");
-    t = t.to(torch::kCPU).contiguous();
-    std::vector<float> out(t.data_ptr<float>(), t.data_ptr<float>() + t.numel());
+    if (!t.is_tensor)
+        throw Error(file + ": output '" + name + "' is a " + t.dtype + ", not a tensor");
+    if (t.shape != shape)
+        throw Error(file + ": output '" + name + "' has shape " + shape_text(t.shape) +
+                    ", expected " + shape_text(shape));
+    if (t.dtype != "Float")
+        throw Error(file + ": output '" + name + "' has dtype " + t.dtype +
+                    ", expected Float (float32)");
     size_t bad = 0;
-    for (const float x : out) bad += std::isfinite(x) ? 0 : 1;
+    for (const float x : t.values) bad += std::isfinite(x) ? 0 : 1;
     if (bad)
         throw Error(file + ": output '" + name + "' has " + std::to_string(bad) +
                     " non-finite values");
-    return out;
+    return t.values;
 }
 
-// forward's argument count, without `self`.
-size_t forward_arity(torch::jit::Module& module) {
-    return module.get_method("forward").function().getSchema().arguments().size() - 1;
+torch_module::Result call_forward(const Model::Impl& m,
+                                  const std::vector<torch_module::Tensor>& in) {
+    torch_module::Result r;
+    std::string error;
+    if (!torch_api().forward(m.module, in, r, error))
+        throw Error(m.path + ": forward failed: " + error);
+    return r;
 }
 
 std::string file_sha256(const std::string& path) {
@@ -162,29 +130,19 @@ std::shared_ptr<Model::Impl> load_impl(const std::string& path, const std::strin
                                        ModelKind expected) {
     auto impl = std::make_shared<Model::Impl>();
     impl->path = path, impl->sha256 = sha;
-    torch::jit::ExtraFilesMap extra{{"pcbench.json", ""}};
-    try {
-        impl->module = torch::jit::load(path, torch::kCPU, extra);
-    } catch (const std::exception& e) {
-        throw Error(path + ": not a loadable TorchScript archive (" + torch_message(e) + ")");
-    }
-    if (extra["pcbench.json"].empty())
+    std::string meta, error;
+    size_t arity = 0;
+    impl->module = torch_api().load(path, meta, arity, error);
+    if (!impl->module) throw Error(path + ": not a loadable TorchScript archive (" + error + ")");
+    if (meta.empty())
         throw Error(path +
                     ": no pcbench.json in the archive (save it with torch.jit.save(m, path, "
                     "_extra_files={\"pcbench.json\": json.dumps(meta)}), docs/learned.md)");
-    impl->meta = parse_meta(extra["pcbench.json"], path, expected);
-    try {
-        impl->module.eval();
-        const size_t want = expected == ModelKind::upsampler ? 1 : 3;
-        const size_t arity = forward_arity(impl->module);
-        if (arity != want)
-            throw Error(path + ": forward takes " + std::to_string(arity) +
-                        " arguments, expected " + std::to_string(want) + " (pcbench-learned/1)");
-    } catch (const Error&) {
-        throw;
-    } catch (const std::exception& e) {
-        throw Error(path + ": " + torch_message(e));
-    }
+    impl->meta = parse_meta(meta, path, expected);
+    const size_t want = expected == ModelKind::upsampler ? 1 : 3;
+    if (arity != want)
+        throw Error(path + ": forward takes " + std::to_string(arity) + " arguments, expected " +
+                    std::to_string(want) + " (pcbench-learned/1)");
     return impl;
 }
 
@@ -209,16 +167,16 @@ DetectorOutput Model::detect(const std::vector<float>& xyz, const std::vector<fl
     const std::string& file = impl_->path;
     const auto n = static_cast<int64_t>(xyz.size() / 3), m = static_cast<int64_t>(nodes.size() / 3);
     const auto f = static_cast<int64_t>(impl_->meta.features.size());
-    const c10::IValue out = call_forward(
+    const torch_module::Result out = call_forward(
         *impl_, {input_tensor(xyz, n, 3, file, "xyz"), input_tensor(feat, n, f, file, "feat"),
                  input_tensor(nodes, m, 3, file, "nodes")});
-    if (!out.isTuple() || out.toTupleRef().elements().size() != 2)
-        throw Error(file + ": forward returned " + (out.isTuple() ? "a tuple of " : "") +
-                    (out.isTuple() ? std::to_string(out.toTupleRef().elements().size())
-                                   : std::string(out.tagKind())) +
+    if (!out.tuple || out.outputs.size() != 2)
+        throw Error(file + ": forward returned " +
+                    (out.tuple ? "a tuple of " + std::to_string(out.outputs.size())
+                               : (out.outputs[0].is_tensor ? "Tensor" : out.outputs[0].dtype)) +
                     ", expected the tuple (kp[1,M,3], score[1,M])");
-    const auto& e = out.toTupleRef().elements();
-    return {output_values(e[0], {1, m, 3}, file, "kp"), output_values(e[1], {1, m}, file, "score")};
+    return {output_values(out.outputs[0], {1, m, 3}, file, "kp"),
+            output_values(out.outputs[1], {1, m}, file, "score")};
 }
 
 std::vector<float> Model::describe(const std::vector<float>& xyz, const std::vector<float>& feat,
@@ -227,10 +185,13 @@ std::vector<float> Model::describe(const std::vector<float>& xyz, const std::vec
     const auto n = static_cast<int64_t>(xyz.size() / 3), k = static_cast<int64_t>(kp.size() / 3);
     const auto f = static_cast<int64_t>(impl_->meta.features.size());
     const int64_t dim = impl_->meta.dim;
-    const c10::IValue out = call_forward(
+    const torch_module::Result out = call_forward(
         *impl_, {input_tensor(xyz, n, 3, file, "xyz"), input_tensor(feat, n, f, file, "feat"),
                  input_tensor(kp, k, 3, file, "kp")});
-    std::vector<float> desc = output_values(out, {1, k, dim}, file, "desc");
+    if (out.tuple)
+        throw Error(file + ": forward returned a tuple of " + std::to_string(out.outputs.size()) +
+                    ", expected the tensor desc[1,K,D]");
+    std::vector<float> desc = output_values(out.outputs[0], {1, k, dim}, file, "desc");
     for (int64_t r = 0; r < k; ++r) {
         double sq = 0.0;
         for (int64_t d = 0; d < dim; ++d) sq += double(desc[r * dim + d]) * desc[r * dim + d];

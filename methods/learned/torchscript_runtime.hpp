@@ -1,8 +1,8 @@
 // The TorchScript runtime of the learned methods (contract pcbench-learned/1, docs/learned.md):
 // loading a model with the metadata stored in it (`pcbench.json`), checking that metadata, and
-// calling the model on plain float arrays with its outputs checked. LibTorch-free: only
-// torchscript_runtime.cpp includes LibTorch (a TU costs ~1 GB and 30 s to compile), and the
-// adapters (torchscript_detector.cpp, torchscript_descriptor.cpp) include this header.
+// calling the model on plain float arrays with its outputs checked. LibTorch-free: LibTorch is
+// behind libpcb_torch.so (torch_module.{hpp,cpp}, the one TU that includes it), opened with
+// dlopen on the first model load, so processes that run no learned stage never load LibTorch.
 //
 // Errors are pcb::Error naming the model file (and the metadata field): a missing, corrupt or
 // non-TorchScript file, a missing or unparsable pcbench.json, a field that is missing, of the
@@ -10,10 +10,10 @@
 // LibTorch's own exceptions never escape (they are rethrown as pcb::Error with the file name).
 //
 // Threads: a call runs on one thread (one LibTorch intra-op and one OpenBLAS thread, one inter-op
-// thread), whatever the stage's `threads`: tests/test_learned_runtime.cpp found OpenBLAS's sgemm
-// at 2 threads not bitwise equal to 1 thread (LibTorch's own intra-op threads were), so results
-// would otherwise depend on the thread count. The graph executor's optimisation passes are off,
-// so the first call and every later one run the same kernels (bitwise equal results).
+// thread), whatever the stage's `threads`: OpenBLAS's sgemm at 2 threads gave outputs not
+// bitwise equal to 1 thread's (LibTorch's own intra-op threads did not change them), so results
+// would otherwise depend on the thread count (torch_module.cpp). The graph executor's
+// optimisation passes are off, so the first call and every later one run the same kernels.
 #pragma once
 
 #include <cstdint>
