@@ -21,20 +21,23 @@ namespace {
 
 using namespace learned;
 
+// The model is loaded (once per process, cached) when the stage is made, as torchscript_detector's
+// (the harness times a descriptor's whole stage, so a process's first load is in its time_s when
+// no learned detector ran before it).
 struct LearnedDescriptor : Descriptor {
-    std::string method, model;
+    std::string method;
     int64_t points;
     double normal_radius_m;
+    std::shared_ptr<const Model> net;
     LearnedDescriptor(std::string name, const Params& p)
         : method(std::move(name)),
-          model(p.str("model")),
           points(p.integer("points")),
-          normal_radius_m(p.real("normal_radius_m")) {}
+          normal_radius_m(p.real("normal_radius_m")),
+          net(load_model(p.str("model"), ModelKind::descriptor, method)) {}
 
     Features describe(const Cloud& cloud, const Keypoints& kp, Context& ctx) const override {
         check_describe_input(method, cloud, kp);
         const keypoints::FinitePart part = keypoints::finite_part(cloud, method);
-        const auto net = load_model(model, ModelKind::descriptor, method);
         const ModelMeta& meta = net->meta();
         const int dim = static_cast<int>(meta.dim);
         Features out = nan_features(method, dim, kp.size());

@@ -19,23 +19,25 @@ namespace {
 
 using namespace learned;
 
+// The model is loaded (once per process, cached) when the stage is made, outside its timed call:
+// a process's first load opens LibTorch (~1 s), which is not the method's own work.
 struct LearnedDetector : Detector {
-    std::string method, model;
+    std::string method;
     int64_t points, nodes;
     double node_subset, normal_radius_m, nms_radius_m, sigma_max;
+    std::shared_ptr<const Model> net;
     LearnedDetector(std::string name, const Params& p)
         : method(std::move(name)),
-          model(p.str("model")),
           points(p.integer("points")),
           nodes(p.integer("nodes")),
           node_subset(p.real("node_subset")),
           normal_radius_m(p.real("normal_radius_m")),
           nms_radius_m(p.real("nms_radius_m")),
-          sigma_max(p.real("sigma_max")) {}
+          sigma_max(p.real("sigma_max")),
+          net(load_model(p.str("model"), ModelKind::detector, method)) {}
 
     Keypoints detect(const Cloud& input, Context& ctx) const override {
         const keypoints::FinitePart part = keypoints::finite_part(input, method);
-        const auto net = load_model(model, ModelKind::detector, method);
         const ModelMeta& meta = net->meta();
         if (sigma_max > 0.0 && !meta.ascending)
             throw Error(method + ": sigma_max applies to sigma (score_order ascending) models; " +
