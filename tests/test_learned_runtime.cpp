@@ -118,6 +118,13 @@ TEST(LearnedMeta, ChecksNameTheFileAndTheField) {
     EXPECT_HAS(parse(R"({"score_order": "up"})"), "pcbench.json/score_order is \"up\"");
     EXPECT_HAS(parse(R"({"units": "mm"})"), "pcbench.json/units is \"mm\"");
     EXPECT_HAS(parse(R"({"outputs": ["kp"]})"), "pcbench.json/outputs is [\"kp\"]");
+    EXPECT_HAS(parse(R"({"inputs": {"xyz": "[1,N,3]"}})"), "pcbench.json/inputs is {");
+    EXPECT_NO_THROW(learned::parse_meta(  // names as keys, with their descriptions
+        meta_text(R"({"inputs": {"xyz": "[1,N,3]", "feat": "[1,N,4]", "nodes": "[1,M,3]"},
+                      "outputs": {"kp": "[1,M,3]", "score": "[1,M] sigma, m"
+}
+})"),
+        "m.pt", ModelKind::detector));
     EXPECT_HAS(parse(R"({"preprocess": {"points": 0}})"), "pcbench.json/preprocess/points is 0");
     EXPECT_HAS(parse(R"({"preprocess": {"node_subset": 2}})"),
                "pcbench.json/preprocess/node_subset is 2");

@@ -68,12 +68,14 @@ struct Fields {
                             ", " + json(hi_inclusive).dump() + "]");
         return v.get<double>();
     }
-    // A list with one entry per argument or output: names (strings) or {"name": ...} objects.
+    // One entry per argument or output: a list (of names, or of objects), or an object whose
+    // keys are the names ({"xyz": "[1,N,3] float32", ...}).
     void arity(const std::string& field, size_t n) const {
         const json& v = need(field);
-        if (!v.is_array() || v.size() != n)
-            fail(field, "is " + v.dump() + ", expected a list of " + std::to_string(n) +
-                            " names (one per " + (field == "inputs" ? "argument" : "output") + ")");
+        if (!(v.is_array() || v.is_object()) || v.size() != n)
+            fail(field, "is " + v.dump() + ", expected " + std::to_string(n) +
+                            " entries (one per " + (field == "inputs" ? "argument" : "output") +
+                            "): a list of names or an object keyed by name");
     }
 };
 
