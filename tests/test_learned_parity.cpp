@@ -1,0 +1,119 @@
+// Python-vs-C++ parity of TorchScript models (docs/learned.md): the same inputs (the harness's own
+// preprocessing of a cloud) through pcbench's runtime and through torch in Python
+// (tests/learned/parity.py) give outputs within 1e-5. Runs on the tiny models of
+// tests/learned/make_tiny_models.py, and on the committed models/usip/usip.pt when the repository
+// has it.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+#include "core/fs.hpp"
+#include "core/params.hpp"
+#include "core/random.hpp"
+#include "learned_models.hpp"
+#include "methods/learned/learned_input.hpp"
+#include "methods/learned/torchscript_runtime.hpp"
+#include "test_util.hpp"
+
+namespace pcb {
+namespace {
+
+namespace fs = std::filesystem;
+
+void write_floats(const std::string& path, const std::vector<float>& v) {
+    std::ofstream(path, std::ios::binary)
+        .write(reinterpret_cast<const char*>(v.data()), std::streamsize(v.size() * sizeof(float)));
+}
+
+std::vector<float> read_floats(const std::string& path) {
+    const std::string bytes = read_file(path);
+    std::vector<float> v(bytes.size() / sizeof(float));
+    std::memcpy(v.data(), bytes.data(), v.size() * sizeof(float));
+    return v;
+}
+
+float max_abs_diff(const std::vector<float>& a, const std::vector<float>& b) {
+    EXPECT_EQ(a.size(), b.size());
+    float worst = 0.f;
+    for (size_t i = 0; i < a.size() && i < b.size(); ++i)
+        worst = std::max(worst, std::abs(a[i] - b[i]));
+    return worst;
+}
+
+// Two noisy perpendicular 20 m planes (a street-like scale for USIP's normal radius).
+std::vector<Vec3f> planes(size_t n, uint64_t seed) {
+    std::mt19937_64 rng(seed);
+    std::vector<Vec3f> pts;
+    for (size_t i = 0; i < n; ++i) {
+        const auto a = static_cast<float>(uniform01(rng) * 20),
+                   b = static_cast<float>(uniform01(rng) * 20);
+        const auto e = static_cast<float>(0.02 * normal01(rng));
+        pts.push_back(i % 2 ? Vec3f(a, e, b) : Vec3f(a, b, e));
+    }
+    return pts;
+}
+
+// Runs `model` (a detector or descriptor) on the harness's inputs in C++ and in Python.
+void check_parity(const std::string& model, learned::ModelKind kind) {
+    SCOPED_TRACE(model);
+    const auto net = learned::load_model(model, kind, "parity");
+    const learned::ModelMeta& meta = net->meta();
+    std::mt19937_64 rng(3);
+    const learned::ModelPoints mp =
+        learned::model_points(planes(20000, 4), static_cast<size_t>(meta.preprocess.points),
+                              meta.features, meta.preprocess.normal_radius_m, 2, rng);
+    const bool detector = kind == learned::ModelKind::detector;
+    std::vector<Vec3f> third;  // nodes or keypoints
+    if (detector) {
+        for (const size_t i : learned::sample_nodes(mp.xyz, size_t(meta.preprocess.nodes),
+                                                    meta.preprocess.node_subset, rng))
+            third.push_back(mp.xyz[i]);
+    } else {
+        for (size_t i = 0; i < mp.xyz.size(); i += 50) third.push_back(mp.xyz[i]);
+    }
+    const std::vector<float> xyz = learned::flat(mp.xyz), nodes = learned::flat(third);
+    test::TempDir dir;
+    write_floats(dir.file("xyz.bin"), xyz);
+    write_floats(dir.file("feat.bin"), mp.features);
+    write_floats(dir.file("third.bin"), nodes);
+    const auto n = int64_t(mp.xyz.size()), f = int64_t(meta.features.size()),
+               m = int64_t(third.size());
+    test::write_text(dir.file("shapes.json"),
+                     json::array({json::array({"xyz", {1, n, 3}}), json::array({"feat", {1, n, f}}),
+                                  json::array({"third", {1, m, 3}})})
+                         .dump());
+    const test::CommandResult r = test::run_command(
+        {"/usr/bin/python3", std::string(PCB_SOURCE_DIR) + "/tests/learned/parity.py", net->path(),
+         dir.path});
+    ASSERT_EQ(r.status, 0) << r.err
+                           << "\n(parity.py needs /usr/bin/python3 with torch: run "
+                              "scripts/setup)";
+    if (detector) {
+        const learned::DetectorOutput out = net->detect(xyz, mp.features, nodes);
+        EXPECT_LT(max_abs_diff(out.kp, read_floats(dir.file("out0.bin"))), 1e-5f);
+        EXPECT_LT(max_abs_diff(out.score, read_floats(dir.file("out1.bin"))), 1e-5f);
+    } else {
+        const std::vector<float> desc = net->describe(xyz, mp.features, nodes);
+        EXPECT_LT(max_abs_diff(desc, read_floats(dir.file("out0.bin"))), 1e-5f);
+    }
+}
+
+TEST(LearnedParity, RuntimeAndPythonAgreeToOneE5) {
+    check_parity(test::tiny_model("det_wide"), learned::ModelKind::detector);
+    check_parity(test::tiny_model("desc_known"), learned::ModelKind::descriptor);
+    // The committed models, once the repository has them (until then there is nothing to compare).
+    for (const auto& [file, kind] :
+         {std::pair{"usip/usip.pt", learned::ModelKind::detector},
+          std::pair{"usip_desc/usip_desc.pt", learned::ModelKind::descriptor}}) {
+        const fs::path p = fs::path(repository_root()) / "models" / file;
+        if (fs::exists(p)) check_parity(p.string(), kind);
+    }
+}
+
+}  // namespace
+}  // namespace pcb
