@@ -271,26 +271,28 @@ TEST(LearnedDetector, KeypointsAreTheModelsAtTheSeededNodes) {
 }
 
 TEST(LearnedDetector, PreprocessingFollowsTheDocumentedSteps) {
-    // N points without replacement (sorted input indices), or all plus duplicates.
+    // N points without replacement (sorted input indices), or all of a smaller cloud.
     std::mt19937_64 rng(1);
     const std::vector<size_t> subset = learned::sample_model_points(100, 40, rng);
     EXPECT_EQ(subset.size(), 40u);
     EXPECT_TRUE(std::is_sorted(subset.begin(), subset.end()));
     EXPECT_EQ(std::adjacent_find(subset.begin(), subset.end()), subset.end());
-    const std::vector<size_t> padded = learned::sample_model_points(10, 25, rng);
-    ASSERT_EQ(padded.size(), 25u);
-    for (size_t i = 0; i < 10; ++i) EXPECT_EQ(padded[i], i);
-    for (size_t i = 10; i < 25; ++i) EXPECT_LT(padded[i], 10u);
-    // Features are our normals kernel on the distinct model points; duplicates copy them, NaN
-    // gives 0.
+    const std::vector<size_t> whole = learned::sample_model_points(10, 25, rng);
+    ASSERT_EQ(whole.size(), 10u);
+    for (size_t i = 0; i < 10; ++i) EXPECT_EQ(whole[i], i);
+    EXPECT_EQ(learned::sample_model_points(10, 10, rng).size(), 10u);
+    // Features are our normals kernel on the whole finite cloud, the rows of the model points;
+    // NaN gives 0. Here the subset (N 200 of 301) differs from the cloud, so features from the
+    // subset's own neighbourhoods would differ.
     Cloud cloud = planes(300, 4);
     cloud.points.push_back(Vec3f(50, 50, 50));  // isolated: NaN normal -> 0 features
     std::mt19937_64 r2(2);
     const learned::ModelPoints mp =
-        learned::model_points(cloud.points, 400, {"curv", "nz"}, 0.1, 1, r2);
+        learned::model_points(cloud.points, 200, {"curv", "nz"}, 0.1, 1, r2);
     const normals::Result ref = normals::estimate(cloud.points, 0.1, Vec3f::Zero(), 1);
-    ASSERT_EQ(mp.features.size(), 800u);
-    for (size_t i = 0; i < 400; ++i) {
+    ASSERT_EQ(mp.features.size(), 400u);
+    EXPECT_TRUE(std::is_sorted(mp.source.begin(), mp.source.end()));
+    for (size_t i = 0; i < 200; ++i) {
         const size_t s = mp.source[i];
         EXPECT_EQ(mp.xyz[i], cloud.points[s]);
         const float curv = std::isfinite(ref.curvature[s]) ? ref.curvature[s] : 0.f;
@@ -298,7 +300,14 @@ TEST(LearnedDetector, PreprocessingFollowsTheDocumentedSteps) {
         EXPECT_EQ(mp.features[i * 2], curv) << i;
         EXPECT_EQ(mp.features[i * 2 + 1], nz) << i;
     }
-    EXPECT_EQ(mp.features[300 * 2], 0.f);
+    const std::vector<float> whole_rows =
+        learned::point_features(cloud.points, {"curv", "nz"}, 0.1, 1);
+    EXPECT_EQ(whole_rows[300 * 2], 0.f);  // the isolated point
+    EXPECT_EQ(whole_rows[300 * 2 + 1], 0.f);
+    const normals::Result own = normals::estimate(mp.xyz, 0.1, Vec3f::Zero(), 1);
+    size_t differ = 0;
+    for (size_t i = 0; i < 200; ++i) differ += own.curvature[i] != ref.curvature[mp.source[i]];
+    EXPECT_GT(differ, 10u);  // the subset's own neighbourhoods would give other features
     // Nodes: FPS over a subset; M > N is an error.
     std::vector<Vec3f> line;
     for (int i = 0; i < 20; ++i) line.push_back(Vec3f(float(i), 0, 0));
@@ -365,10 +374,14 @@ TEST(LearnedDetector, SameSeedSameKeypointsOtherSeedOtherNodes) {
     EXPECT_EQ(a.points, b.points);
     EXPECT_EQ(a.response, b.response);
     EXPECT_NE(a.points, c.points);
-    // A cloud smaller than N: every point plus duplicates; features-free models work too.
+    // A cloud smaller than N is given whole; features-free models work too; fewer points than
+    // nodes: every point is a node.
     const Keypoints small =
         detect("torchscript_detector", {{"model", tiny_model("det_nofeat")}}, planes(100, 8));
     EXPECT_EQ(small.size(), 32u);
+    const Keypoints tiny =
+        detect("torchscript_detector", {{"model", tiny_model("det_nofeat")}}, planes(20, 8));
+    EXPECT_EQ(tiny.size(), 20u);
 }
 
 // A model with realistic widths (Linear 7->64->128 over 16384 points, conv1d, matmul, topk,

@@ -28,11 +28,12 @@ VALIDATION_SEEDS = [9009]               # 1 street, never trained on
 
 
 def subset_indices(n, points, gen):
-    """The adapter's rule: `points` distinct indices when the cloud has that many, else every
-    index plus random duplicates (with replacement) up to `points`."""
-    if n >= points:
+    """The adapter's rule (methods/learned/learned_input.hpp sample_model_points): `points`
+    distinct random indices when the cloud has more, else every index (the trainers batch
+    clouds of exactly `points` points, so their scans must have at least that many)."""
+    if n > points:
         return torch.randperm(n, generator=gen)[:points]
-    return torch.cat([torch.arange(n), torch.randint(n, (points - n,), generator=gen)])
+    return torch.arange(n)
 
 
 def export_scans(pcbench, seeds, scans, leaf_m, workdir, log):

@@ -19,30 +19,26 @@ std::vector<float> flat(const std::vector<Vec3f>& points) {
 }
 
 std::vector<size_t> sample_model_points(size_t count, size_t n, std::mt19937_64& rng) {
-    if (count >= n) return random_subset_indices(count, n, rng);
+    if (count > n) return random_subset_indices(count, n, rng);
     std::vector<size_t> idx(count);
     std::iota(idx.begin(), idx.end(), size_t{0});
-    while (idx.size() < n) idx.push_back(static_cast<size_t>(uniform_index(rng, count)));
     return idx;
 }
 
-std::vector<float> point_features(const std::vector<Vec3f>& xyz, const std::vector<size_t>& source,
-                                  size_t distinct, const std::vector<std::string>& names,
-                                  double normal_radius_m, int threads) {
+std::vector<float> point_features(const std::vector<Vec3f>& points,
+                                  const std::vector<std::string>& names, double normal_radius_m,
+                                  int threads) {
     const size_t f = names.size();
-    std::vector<float> out(xyz.size() * f, 0.f);
+    std::vector<float> out(points.size() * f, 0.f);
     if (f == 0) return out;
-    const std::vector<Vec3f> pts(xyz.begin(), xyz.begin() + static_cast<std::ptrdiff_t>(distinct));
-    const normals::Result r = normals::estimate(pts, normal_radius_m, Vec3f::Zero(), threads);
+    const normals::Result r = normals::estimate(points, normal_radius_m, Vec3f::Zero(), threads);
     auto value = [&](size_t i, const std::string& name) {
         const float v = name == "curv" ? r.curvature[i]
                                        : r.normals[i][name == "nx" ? 0 : (name == "ny" ? 1 : 2)];
         return std::isfinite(v) ? v : 0.f;
     };
-    for (size_t i = 0; i < xyz.size(); ++i) {
-        const size_t at = i < distinct ? i : source[i];  // a duplicate: its original's row
-        for (size_t j = 0; j < f; ++j) out[i * f + j] = value(at, names[j]);
-    }
+    for (size_t i = 0; i < points.size(); ++i)
+        for (size_t j = 0; j < f; ++j) out[i * f + j] = value(i, names[j]);
     return out;
 }
 
@@ -53,10 +49,15 @@ ModelPoints model_points(const std::vector<Vec3f>& finite, size_t n,
     if (n == 0) throw Error("the model's point count N is 0");
     ModelPoints m;
     m.source = sample_model_points(finite.size(), n, rng);
-    m.xyz.reserve(n);
+    m.xyz.reserve(m.source.size());
     for (const size_t i : m.source) m.xyz.push_back(finite[i]);
-    m.features = point_features(m.xyz, m.source, std::min(finite.size(), n), feature_names,
-                                normal_radius_m, threads);
+    // Features of the whole cloud (as the models were trained), then the rows of the subset.
+    const std::vector<float> all = point_features(finite, feature_names, normal_radius_m, threads);
+    const size_t f = feature_names.size();
+    m.features.reserve(m.source.size() * f);
+    for (const size_t i : m.source)
+        m.features.insert(m.features.end(), all.begin() + static_cast<std::ptrdiff_t>(i * f),
+                          all.begin() + static_cast<std::ptrdiff_t>((i + 1) * f));
     return m;
 }
 

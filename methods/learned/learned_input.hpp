@@ -2,13 +2,12 @@
 // random choice drawn in this order from one std::mt19937_64 seeded with Context::seed:
 //   1. the finite points of the input (keypoints::finite_part);
 //   2. model_points: N of them, a uniform random subset without replacement
-//      (random_subset_indices, sorted by input index); a cloud with fewer than N finite points
-//      gives all of them, in order, then N - count duplicates drawn uniformly with replacement
-//      (uniform_index each);
+//      (random_subset_indices, sorted by input index); a cloud with at most N finite points is
+//      given whole, in order (the model then sees fewer than N points: N may vary);
 //   3. the per-point features the model's metadata names, from our normals kernel
-//      (normals::estimate, viewpoint = the sensor origin (0,0,0)) run on the distinct model
-//      points (a duplicate copies its original's features); an undefined (NaN) normal or
-//      curvature gives 0;
+//      (normals::estimate, viewpoint = the sensor origin (0,0,0)) run on ALL the finite points
+//      (the neighbourhoods of the whole cloud, as learned/common/features.py trains on them),
+//      then the rows of the model points; an undefined (NaN) normal or curvature gives 0;
 //   4. detectors, sample_nodes: M nodes by farthest point sampling (core/fps.hpp: squared
 //      Euclidean distance, ties to the lowest index) over a random subset (without replacement,
 //      sorted) of round(node_subset * N) model points (at least M, at most N), starting at a
@@ -36,14 +35,14 @@ struct ModelPoints {
 /// Points as x, y, z floats one after the other (a model input's layout).
 std::vector<float> flat(const std::vector<Vec3f>& points);
 
-/// Step 2 alone: the indices (into `count` points) of the N model points.
+/// Step 2 alone: the indices (into `count` points) of the model points: N of them, or all
+/// `count` when count <= N.
 std::vector<size_t> sample_model_points(size_t count, size_t n, std::mt19937_64& rng);
 
-/// Step 3 alone: N x F features of `xyz` whose first `distinct` points are distinct input points
-/// and whose others duplicate the point at `source` (< distinct) among them.
-std::vector<float> point_features(const std::vector<Vec3f>& xyz, const std::vector<size_t>& source,
-                                  size_t distinct, const std::vector<std::string>& names,
-                                  double normal_radius_m, int threads);
+/// Step 3 alone: the features of every point of `points`, count x F row-major.
+std::vector<float> point_features(const std::vector<Vec3f>& points,
+                                  const std::vector<std::string>& names, double normal_radius_m,
+                                  int threads);
 
 /// Steps 2 and 3 on the finite points `finite` (pcb::Error when empty or n == 0).
 ModelPoints model_points(const std::vector<Vec3f>& finite, size_t n,

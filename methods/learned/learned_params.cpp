@@ -15,14 +15,14 @@ ParamSpec model_param(const char* default_model) {
 ParamSpec points_param() {
     return param("points", 0, at_least(0),
                  "N: points given to the model, a seeded random subset of the finite points "
-                 "(fewer: all of them plus random duplicates); 0 = the model's preprocess.points",
+                 "(a cloud with no more is given whole); 0 = the model's preprocess.points",
                  "points");
 }
 
 ParamSpec normal_radius_param() {
     return param("normal_radius_m", 0.0, at_least(0.0),
                  "radius of the normals and curvature given as features (our normals kernel, on "
-                 "the N points); 0 = the model's preprocess.normal_radius_m",
+                 "all the finite points); 0 = the model's preprocess.normal_radius_m",
                  "m");
 }
 

@@ -47,9 +47,11 @@ struct LearnedDetector : Detector {
         const ModelPoints mp = model_points(
             part.cloud.points, static_cast<size_t>(points > 0 ? points : pre.points), meta.features,
             normal_radius_m > 0.0 ? normal_radius_m : pre.normal_radius_m, ctx.threads, rng);
-        const std::vector<size_t> node_index =
-            sample_nodes(mp.xyz, static_cast<size_t>(nodes > 0 ? nodes : pre.nodes),
-                         node_subset > 0.0 ? node_subset : pre.node_subset, rng);
+        const std::vector<size_t> node_index = sample_nodes(
+            mp.xyz,
+            // a cloud with fewer points than M nodes: every point is a node
+            std::min(mp.xyz.size(), static_cast<size_t>(nodes > 0 ? nodes : pre.nodes)),
+            node_subset > 0.0 ? node_subset : pre.node_subset, rng);
         std::vector<Vec3f> node_xyz;
         for (const size_t i : node_index) node_xyz.push_back(mp.xyz[i]);
         const DetectorOutput out = net->detect(flat(mp.xyz), mp.features, flat(node_xyz));
