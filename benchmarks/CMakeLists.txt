@@ -49,3 +49,6 @@ target_link_libraries(bench_iss PRIVATE pcb_objects benchmark::benchmark OpenMP:
 
 add_executable(bench_normals bench_normals.cpp)
 target_link_libraries(bench_normals PRIVATE pcb_objects benchmark::benchmark)
+
+add_executable(bench_learned bench_learned.cpp)
+target_link_libraries(bench_learned PRIVATE pcb_objects benchmark::benchmark)

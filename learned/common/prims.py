@@ -1,6 +1,6 @@
 """Point primitives in plain torch ops (TorchScript-scriptable), shared by the learned models.
 
-Written for pcbench from the descriptions in docs/learned.md (no code copied): squared
+Written for pcbench from the descriptions in docs/learned_brief.md (no code copied): squared
 distances computed by hand and clamped at 0 (torch.cdist's matrix-multiply path is imprecise
 and its sqrt has NaN gradients at 0), kNN by topk, gathers on dense tensors (no custom ops).
 """

@@ -31,7 +31,7 @@ def write_card(folder):
         "",
         "The USIP detector of papers/002 (Li & Lee, ICCV 2019) in a small version that trains on "
         "this project's 2-core CPU within an hour: network and losses written for pcbench from "
-        "docs/learned.md (`learned/usip/model.py`, `losses.py`), trained by "
+        "docs/learned_brief.md (`learned/usip/model.py`, `losses.py`), trained by "
         "`learned/usip/train.py` on simulated street scans the harness makes. **A baseline, not "
         "a reproduction**: smaller network, fewer points and nodes, simulated data and a few "
         "thousand pairs instead of KITTI's 20k pairs × hundreds of epochs.",

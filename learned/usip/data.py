@@ -1,7 +1,7 @@
 """Training and validation data for the USIP detector, made by the harness itself.
 
 Scans come from `lidar_street` streets whose layout seeds are reserved for training (see
-TRAIN_SEEDS / VALIDATION_SEEDS below and docs/learned.md: no manifest under experiments/ may
+TRAIN_SEEDS / VALIDATION_SEEDS below and docs/training.md: no manifest under experiments/ may
 evaluate on them; tests/learned/test_split.py checks it). `pcbench dataset --export` writes the
 scans, `pcbench apply voxel_grid` thins each to the 0.3 m grid the evaluation manifests apply
 before their detectors, and each scan gets the per-point features the C++ adapter computes on its

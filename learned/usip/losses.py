@@ -1,4 +1,4 @@
-"""USIP's training losses (docs/learned.md §2.2), in plain torch."""
+"""USIP's training losses (docs/learned_brief.md §2.2), in plain torch."""
 import torch
 
 from learned.common.prims import nearest

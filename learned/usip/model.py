@@ -1,5 +1,5 @@
 """USIP detector (Li & Lee, ICCV 2019), a small version that trains on this project's 2-core
-CPU in an hour, written for pcbench from the description in docs/learned.md (no code copied).
+CPU in an hour, written for pcbench from the description in docs/learned_brief.md (no code copied).
 
 The network is the paper's feature-proposal network in its kNN variant (the dense-tensor form
 recommended for TorchScript): each node takes its `point_k` nearest points, centred on the node,

@@ -46,7 +46,7 @@ def make_nodes(xyz, m, subset, gen):
 
 
 def sample_batch(d, pairs, args, gen):
-    """A batch of training pairs (USIP's protocol, docs/learned.md §2.3): two independent random
+    """A batch of training pairs (USIP's protocol, docs/learned_brief.md §2.3): two independent random
     N-point subsets of one scan, the same rotation about z and scale for both, then a random pose
     (rotation about z, translation U(-0.5, 0.5)^3 m) for the second, per-cloud jitter of points
     (N(0, 0.04) clipped at 0.12 m), features (N(0, 0.01) clipped at 0.05) and nodes. Returns the
