@@ -1,5 +1,5 @@
 """Reads the PLY files `pcbench dataset --export` and `pcbench apply` write (binary little
-endian or ASCII, float/double/int vertex properties), with numpy only."""
+endian or ASCII, scalar vertex properties), with numpy only."""
 import numpy as np
 
 _TYPES = {"float": "<f4", "float32": "<f4", "double": "<f8", "float64": "<f8",
@@ -8,8 +8,8 @@ _TYPES = {"float": "<f4", "float32": "<f4", "double": "<f8", "float64": "<f8",
           "int": "<i4", "int32": "<i4"}
 
 
-def read_ply_xyz(path):
-    """The vertex positions of a PLY file as a float32 [N,3] array."""
+def _read_vertices(path):
+    """{property name: array} of the vertex element."""
     with open(path, "rb") as f:
         if f.readline().strip() != b"ply":
             raise ValueError(f"{path}: not a PLY file (first line is not 'ply')")
@@ -38,37 +38,22 @@ def read_ply_xyz(path):
         if fmt == "binary_little_endian":
             data = np.frombuffer(f.read(count * np.dtype(props).itemsize), dtype=np.dtype(props),
                                  count=count)
-        elif fmt == "ascii":
+            return {name: data[name] for name, _ in props}
+        if fmt == "ascii":
             rows = np.loadtxt(f, max_rows=count, ndmin=2)
-            data = {name: rows[:, i] for i, (name, _) in enumerate(props)}
-        else:
-            raise ValueError(f"{path}: unsupported PLY format {fmt}")
-    return np.stack([data["x"], data["y"], data["z"]], axis=1).astype(np.float32)
+            return {name: rows[:, i] for i, (name, _) in enumerate(props)}
+        raise ValueError(f"{path}: unsupported PLY format {fmt}")
 
 
 def read_ply_props(path, names):
     """Named vertex properties of a PLY file as a float32 [N, len(names)] array."""
-    with open(path, "rb") as f:
-        header, props, count, fmt, in_vertex = [], [], None, None, False
-        while True:
-            words = f.readline().decode("ascii", "replace").split()
-            if not words:
-                continue
-            if words[0] == "format":
-                fmt = words[1]
-            elif words[0] == "element":
-                in_vertex = words[1] == "vertex"
-                if in_vertex:
-                    count = int(words[2])
-            elif words[0] == "property" and in_vertex:
-                props.append((words[2], _TYPES[words[1]]))
-            elif words[0] == "end_header":
-                break
-        if fmt != "binary_little_endian":
-            raise ValueError(f"{path}: read_ply_props reads binary little-endian PLY only")
-        data = np.frombuffer(f.read(count * np.dtype(props).itemsize), dtype=np.dtype(props),
-                             count=count)
-    missing = [n for n in names if n not in data.dtype.names]
+    data = _read_vertices(path)
+    missing = [n for n in names if n not in data]
     if missing:
         raise ValueError(f"{path}: no vertex property {missing[0]}")
     return np.stack([data[n] for n in names], axis=1).astype(np.float32)
+
+
+def read_ply_xyz(path):
+    """The vertex positions of a PLY file as a float32 [N,3] array."""
+    return read_ply_props(path, ["x", "y", "z"])

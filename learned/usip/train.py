@@ -8,7 +8,6 @@ import argparse
 import json
 import math
 import os
-import subprocess
 import sys
 import time
 
@@ -17,6 +16,7 @@ sys.path.insert(0, ROOT)
 
 import torch  # noqa: E402
 
+from learned.common import trainer  # noqa: E402
 from learned.common.prims import farthest_point_sample, nearest  # noqa: E402
 from learned.usip import data as usip_data  # noqa: E402
 from learned.usip.card import write_card  # noqa: E402
@@ -121,65 +121,22 @@ def plot(history, path, title="USIP detector training", ylabel="L_c + λ L_p"):
 def main():
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--pcbench", default=os.path.join(ROOT, "build", "pcbench"),
-                    help="the pcbench binary that makes the data (default build/pcbench)")
     ap.add_argument("--out", default=os.path.join(ROOT, "models", "usip"),
                     help="model folder to write: usip.pt, README.md (card), loss.png, "
                          "history.json (default models/usip)")
     ap.add_argument("--work", default=os.path.join(ROOT, "build", "train", "usip"),
                     help="data cache, checkpoints and log (default build/train/usip)")
-    ap.add_argument("--iters", type=int, default=1500, help="training iterations")
     ap.add_argument("--pairs", type=int, default=4, help="pairs per batch (BN sees 2x)")
-    ap.add_argument("--lr", type=float, default=1e-3, help="Adam learning rate (halved at 50%% "
-                    "and 75%% of the iterations)")
     ap.add_argument("--lam", type=float, default=1.0, help="point-to-point weight λ")
     ap.add_argument("--points", type=int, default=8192, help="points per cloud N")
     ap.add_argument("--nodes", type=int, default=256, help="nodes per cloud M")
     ap.add_argument("--node-subset", type=float, default=0.25,
                     help="nodes are FPS over this random fraction of the N points")
-    ap.add_argument("--normal-radius", type=float, default=0.9, help="feature radius (m)")
-    ap.add_argument("--leaf", type=float, default=0.3, help="voxel grid of the scans (m)")
-    ap.add_argument("--scans", type=int, default=40, help="scans per training street")
-    ap.add_argument("--val-scans", type=int, default=20, help="scans of the validation street")
-    ap.add_argument("--train-seeds", default=",".join(map(str, usip_data.TRAIN_SEEDS)),
-                    help="lidar_street layout seeds to train on (reserved range 9000-9999)")
-    ap.add_argument("--val-seeds", default=",".join(map(str, usip_data.VALIDATION_SEEDS)),
-                    help="layout seeds of the validation street(s)")
-    ap.add_argument("--val-pairs", type=int, default=16, help="validation pairs")
-    ap.add_argument("--val-every", type=int, default=100, help="validate every N iterations")
-    ap.add_argument("--checkpoint-every", type=int, default=25, help="checkpoint interval")
-    ap.add_argument("--seed", type=int, default=1, help="seed of data subsets, init, batches")
-    ap.add_argument("--threads", type=int, default=2, help="torch intra-op threads")
-    ap.add_argument("--minutes", type=float, default=0,
-                    help="stop (and export) after this much training time; 0 = no limit")
+    trainer.add_common_args(ap, iters=800)
     args = ap.parse_args()
-    args.commit = git_commit()  # the code being trained (before later commits move HEAD)
-    torch.set_num_threads(args.threads)
-    os.makedirs(args.work, exist_ok=True)
-    logf = open(os.path.join(args.work, "log.txt"), "a")
-
-    def log(msg):
-        line = time.strftime("%H:%M:%S ") + msg
-        print(line, flush=True)
-        logf.write(line + "\n")
-        logf.flush()
-
-    train_seeds = [int(s) for s in args.train_seeds.split(",")]
-    val_seeds = [int(s) for s in args.val_seeds.split(",")]
-    for s in train_seeds + val_seeds:
-        if s not in usip_data.RESERVED_SEEDS:
-            sys.exit(f"train: layout seed {s} is outside the reserved training range 9000-9999")
-    if set(train_seeds) & set(val_seeds):
-        sys.exit("train: a validation street is also a training street")
-    common = dict(pcbench=args.pcbench, normal_radius_m=args.normal_radius, leaf_m=args.leaf,
-                  log=log)
-    t_data = time.time()
-    train = usip_data.load_or_build(os.path.join(args.work, "train.pt"), seeds=train_seeds,
-                                    scans=args.scans, **common)
-    val = usip_data.load_or_build(os.path.join(args.work, "val.pt"), seeds=val_seeds,
-                                  scans=args.val_scans, **common)
-    data_s = time.time() - t_data
-    torch.set_num_threads(args.threads)
+    args.commit = trainer.git_commit()  # the code being trained (before HEAD moves)
+    log = trainer.logger(args.work)
+    train, val, data_s = trainer.load_data(args, log)
     vgen = torch.Generator().manual_seed(args.seed + 2000)
     val_batches = [sample_batch(val, 4, args, vgen) for _ in range(args.val_pairs // 4)]
 
@@ -187,22 +144,8 @@ def main():
     model = UsipDetector()
     opt = torch.optim.Adam(model.parameters(), lr=args.lr, betas=(0.9, 0.999))
     gen = torch.Generator().manual_seed(args.seed)
-    history = {"train": [], "val": []}
-    start, train_s = 0, 0.0
-    ckpt = os.path.join(args.work, "checkpoint.pt")
-    settings = {k: v for k, v in vars(args).items()
-                if k not in ("minutes", "checkpoint_every", "out", "work", "pcbench", "threads",
-                             "commit")}
-    if os.path.exists(ckpt):
-        c = torch.load(ckpt)
-        if c["settings"] == settings:
-            model.load_state_dict(c["model"])
-            opt.load_state_dict(c["opt"])
-            gen.set_state(c["gen"])
-            history, start, train_s = c["history"], c["iter"], c["train_s"]
-            log(f"resumed at iteration {start} ({train_s / 60:.1f} min trained)")
-        else:
-            log("checkpoint has other settings: starting again")
+    ckpt = trainer.Checkpoint(args)
+    history, start, train_s = ckpt.resume(model, opt, gen, log)
 
     def validate(it):
         model.eval()
@@ -218,19 +161,13 @@ def main():
         log(f"validation at {it}: loss {entry['loss']:.4f} (Lc {entry['lc']:.4f}, "
             f"Lp {entry['lp']:.4f}), repeatability@128 (0.5 m) {rep:.3f}")
 
-    def save_checkpoint(it):
-        torch.save({"model": model.state_dict(), "opt": opt.state_dict(), "gen": gen.get_state(),
-                    "history": history, "iter": it, "train_s": train_s,
-                    "settings": settings}, ckpt + ".tmp")
-        os.replace(ckpt + ".tmp", ckpt)
-
     if start == 0:
         validate(0)
     model.train()
     stopped_early = False
     it = start
     for it in range(start + 1, args.iters + 1):
-        lr = args.lr * (0.5 if it > args.iters // 2 else 1.0) * (0.5 if it > 3 * args.iters // 4 else 1.0)
+        lr = trainer.learning_rate(args, it)
         for g in opt.param_groups:
             g["lr"] = lr
         t0 = time.time()
@@ -248,26 +185,13 @@ def main():
             log(f"iter {it}/{args.iters} loss {loss.item():.4f} (Lc {lc.item():.4f}, "
                 f"Lp {lp.item():.4f}) σ mean {sigma.mean().item():.3f} lr {lr:g} "
                 f"{dt:.2f} s/iter, ETA {(args.iters - it) * rate / 60:.1f} min")
-        if it % args.val_every == 0 or it == args.iters:
-            validate(it)
-        if it % args.checkpoint_every == 0:
-            save_checkpoint(it)
-        if args.minutes and train_s > args.minutes * 60:
-            log(f"stopping at iteration {it}: --minutes {args.minutes} reached")
-            stopped_early = True
-            if history["val"][-1]["iter"] != it:
-                validate(it)
+        stopped_early = trainer.end_of_iteration(args, it, train_s, history, validate,
+                                                 lambda: ckpt.save(model, opt, gen, history, it,
+                                                                   train_s), log)
+        if stopped_early:
             break
-    save_checkpoint(it)
+    ckpt.save(model, opt, gen, history, it, train_s)
     export(model, args, history, train, val, it, stopped_early, train_s, data_s, log)
-
-
-def git_commit():
-    try:
-        return subprocess.run(["git", "-C", ROOT, "rev-parse", "HEAD"], capture_output=True,
-                              text=True, check=True).stdout.strip()
-    except Exception:  # noqa: BLE001 - not a git checkout
-        return "unknown"
 
 
 def export(model, args, history, train, val, iters, stopped_early, train_s, data_s, log):

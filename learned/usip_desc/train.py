@@ -17,7 +17,8 @@ sys.path.insert(0, ROOT)
 import torch  # noqa: E402
 
 from learned.usip import data as usip_data  # noqa: E402
-from learned.usip.train import git_commit, make_nodes, rot_z  # noqa: E402
+from learned.common import trainer  # noqa: E402
+from learned.usip.train import make_nodes, rot_z  # noqa: E402
 from learned.usip_desc.losses import pick_pairs, saliency_weights, weighted_triplet  # noqa: E402
 from learned.usip_desc.model import UsipDescriptor  # noqa: E402
 
@@ -107,8 +108,6 @@ def pair_loss(model, sample, args, gen, weighted):
 def main():
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--pcbench", default=os.path.join(ROOT, "build", "pcbench"),
-                    help="the pcbench binary that makes the data (default build/pcbench)")
     ap.add_argument("--keypoints", choices=["usip", "random"], default="usip",
                     help="train on USIP keypoints with σ weights, or random ones with w = 1")
     ap.add_argument("--detector", default=os.path.join(ROOT, "models", "usip", "usip.pt"),
@@ -117,10 +116,7 @@ def main():
                     "models/usip_desc_rs with --keypoints random)")
     ap.add_argument("--work", default=None, help="data cache, checkpoints, log (default "
                     "build/train/<out folder name>)")
-    ap.add_argument("--iters", type=int, default=1000, help="training iterations")
     ap.add_argument("--pairs", type=int, default=2, help="pairs per iteration")
-    ap.add_argument("--lr", type=float, default=1e-3, help="Adam learning rate (halved at 50%% "
-                    "and 75%% of the iterations)")
     ap.add_argument("--kp", type=int, default=256, help="keypoints per cloud")
     ap.add_argument("--draws", type=int, default=2, help="keypoint sets per scan")
     ap.add_argument("--samples", type=int, default=64, help="points per ball L")
@@ -135,51 +131,18 @@ def main():
                     help="training pairs: scans of one street closer than this (m)")
     ap.add_argument("--points", type=int, default=16384,
                     help="the adapter's `points` (clouds up to this size are used whole)")
-    ap.add_argument("--normal-radius", type=float, default=0.9, help="feature radius (m)")
-    ap.add_argument("--leaf", type=float, default=0.3, help="voxel grid of the scans (m)")
-    ap.add_argument("--scans", type=int, default=40, help="scans per training street")
-    ap.add_argument("--val-scans", type=int, default=20, help="scans of the validation street")
-    ap.add_argument("--train-seeds", default=",".join(map(str, usip_data.TRAIN_SEEDS)),
-                    help="lidar_street layout seeds to train on (reserved range 9000-9999)")
-    ap.add_argument("--val-seeds", default=",".join(map(str, usip_data.VALIDATION_SEEDS)),
-                    help="layout seeds of the validation street(s)")
-    ap.add_argument("--val-pairs", type=int, default=16, help="validation pairs")
-    ap.add_argument("--val-every", type=int, default=100, help="validate every N iterations")
-    ap.add_argument("--checkpoint-every", type=int, default=25, help="checkpoint interval")
-    ap.add_argument("--seed", type=int, default=1, help="seed of keypoints, init, batches")
-    ap.add_argument("--threads", type=int, default=2, help="torch intra-op threads")
-    ap.add_argument("--minutes", type=float, default=0,
-                    help="stop (and export) after this much training time; 0 = no limit")
+    trainer.add_common_args(ap, iters=1200)
     args = ap.parse_args()
-    args.commit = git_commit()
+    args.commit = trainer.git_commit()
     name = "usip_desc" if args.keypoints == "usip" else "usip_desc_rs"
     args.out = args.out or os.path.join(ROOT, "models", name)
     args.work = args.work or os.path.join(ROOT, "build", "train", os.path.basename(args.out))
-    os.makedirs(args.work, exist_ok=True)
-    logf = open(os.path.join(args.work, "log.txt"), "a")
-
-    def log(msg):
-        line = time.strftime("%H:%M:%S ") + msg
-        print(line, flush=True)
-        logf.write(line + "\n")
-        logf.flush()
-
-    train_seeds = [int(s) for s in args.train_seeds.split(",")]
-    val_seeds = [int(s) for s in args.val_seeds.split(",")]
-    for s in train_seeds + val_seeds:
-        if s not in usip_data.RESERVED_SEEDS:
-            sys.exit(f"train: layout seed {s} is outside the reserved training range 9000-9999")
-    t_data = time.time()
-    common = dict(pcbench=args.pcbench, normal_radius_m=args.normal_radius, leaf_m=args.leaf,
-                  log=log)
-    train = usip_data.load_or_build(os.path.join(args.work, "train.pt"), seeds=train_seeds,
-                                    scans=args.scans, **common)
-    val = usip_data.load_or_build(os.path.join(args.work, "val.pt"), seeds=val_seeds,
-                                  scans=args.val_scans, **common)
+    log = trainer.logger(args.work)
+    train, val, data_s = trainer.load_data(args, log)
+    t_kp = time.time()
     for d in (train, val):
         if max(len(x) for x in d["xyz"]) > args.points:
             sys.exit("train: a scan has more points than --points; the trainer uses clouds whole")
-    torch.set_num_threads(args.threads)
     gen = torch.Generator().manual_seed(args.seed)
     kps, sigmas = detect(train, args, gen, log)
     vkps, vsigmas = detect(val, args, torch.Generator().manual_seed(args.seed + 1000), log)
@@ -187,7 +150,7 @@ def main():
     args.xi = float(torch.quantile(all_sigma, args.xi_quantile)) if args.keypoints == "usip" \
         else float("inf")
     weighted = args.keypoints == "usip"
-    data_s = time.time() - t_data
+    data_s += time.time() - t_kp
     log(f"ξ = {args.xi:.4f} (σ quantile {args.xi_quantile} of the training keypoints)"
         if weighted else "random keypoints, w = 1")
     pairs = make_pairs(train, args.pair_distance)
@@ -203,20 +166,8 @@ def main():
     torch.manual_seed(args.seed)
     model = UsipDescriptor(samples=args.samples, radius=args.radius, dim=args.dim)
     opt = torch.optim.Adam(model.parameters(), lr=args.lr)
-    history = {"train": [], "val": []}
-    start, train_s = 0, 0.0
-    ckpt = os.path.join(args.work, "checkpoint.pt")
-    settings = {k: v for k, v in vars(args).items()
-                if k not in ("minutes", "checkpoint_every", "out", "work", "pcbench", "threads",
-                             "commit")}
-    if os.path.exists(ckpt):
-        c = torch.load(ckpt)
-        if c["settings"] == settings:
-            model.load_state_dict(c["model"])
-            opt.load_state_dict(c["opt"])
-            gen.set_state(c["gen"])
-            history, start, train_s = c["history"], c["iter"], c["train_s"]
-            log(f"resumed at iteration {start} ({train_s / 60:.1f} min trained)")
+    ckpt = trainer.Checkpoint(args)
+    history, start, train_s = ckpt.resume(model, opt, gen, log)
 
     def validate(it):
         model.eval()
@@ -230,19 +181,12 @@ def main():
         log(f"validation at {it}: loss {entry['loss']:.4f}, nearest-descriptor match of "
             f"repeatable keypoints {entry['match']:.3f}")
 
-    def save_checkpoint(it):
-        torch.save({"model": model.state_dict(), "opt": opt.state_dict(), "gen": gen.get_state(),
-                    "history": history, "iter": it, "train_s": train_s, "settings": settings},
-                   ckpt + ".tmp")
-        os.replace(ckpt + ".tmp", ckpt)
-
     if start == 0:
         validate(0)
     model.train()
     stopped_early, it = False, start
     for it in range(start + 1, args.iters + 1):
-        lr = args.lr * (0.5 if it > args.iters // 2 else 1.0) * \
-            (0.5 if it > 3 * args.iters // 4 else 1.0)
+        lr = trainer.learning_rate(args, it)
         for g in opt.param_groups:
             g["lr"] = lr
         t0 = time.time()
@@ -262,17 +206,12 @@ def main():
         if it % 10 == 0:
             log(f"iter {it}/{args.iters} loss {total:.4f} match {hits / max(valid, 1):.3f} "
                 f"lr {lr:g} {dt:.2f} s/iter, ETA {(args.iters - it) * train_s / it / 60:.1f} min")
-        if it % args.val_every == 0 or it == args.iters:
-            validate(it)
-        if it % args.checkpoint_every == 0:
-            save_checkpoint(it)
-        if args.minutes and train_s > args.minutes * 60:
-            log(f"stopping at iteration {it}: --minutes {args.minutes} reached")
-            stopped_early = True
-            if history["val"][-1]["iter"] != it:
-                validate(it)
+        stopped_early = trainer.end_of_iteration(args, it, train_s, history, validate,
+                                                 lambda: ckpt.save(model, opt, gen, history, it,
+                                                                   train_s), log)
+        if stopped_early:
             break
-    save_checkpoint(it)
+    ckpt.save(model, opt, gen, history, it, train_s)
     export(model, args, name, history, train, val, it, stopped_early, train_s, data_s, log)
 
 
