@@ -1,8 +1,8 @@
 // Python-vs-C++ parity of TorchScript models (docs/learned.md): the same inputs (the harness's own
 // preprocessing of a cloud) through pcbench's runtime and through torch in Python
 // (tests/learned/parity.py) give outputs within 1e-5. Runs on the tiny models of
-// tests/learned/make_tiny_models.py, and on the committed models/usip/usip.pt when the repository
-// has it.
+// tests/learned/make_tiny_models.py and on every committed model, each on 16384 points of a
+// real capture (tests/data/real/kinect_frame0.pcd, a Kinect frame in metres).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -13,6 +13,7 @@
 #include <random>
 
 #include "core/fs.hpp"
+#include "core/io.hpp"
 #include "core/params.hpp"
 #include "core/random.hpp"
 #include "learned_models.hpp"
@@ -58,15 +59,24 @@ std::vector<Vec3f> planes(size_t n, uint64_t seed) {
     return pts;
 }
 
-// Runs `model` (a detector or descriptor) on the harness's inputs in C++ and in Python.
-void check_parity(const std::string& model, learned::ModelKind kind) {
+// The finite points of a real Kinect frame.
+std::vector<Vec3f> real_scan() {
+    ReadOptions drop;
+    drop.non_finite = NonFinitePolicy::drop;
+    return read_cloud(std::string(PCB_TEST_DATA_DIR) + "/real/kinect_frame0.pcd", drop).points;
+}
+
+// Runs `model` (a detector or descriptor) on the harness's inputs from `cloud` (n of its points)
+// in C++ and in Python.
+void check_parity(const std::string& model, learned::ModelKind kind,
+                  const std::vector<Vec3f>& cloud, size_t n) {
     SCOPED_TRACE(model);
     const auto net = learned::load_model(model, kind, "parity");
     const learned::ModelMeta& meta = net->meta();
     std::mt19937_64 rng(3);
     const learned::ModelPoints mp =
-        learned::model_points(planes(20000, 4), static_cast<size_t>(meta.preprocess.points),
-                              meta.features, meta.preprocess.normal_radius_m, 2, rng);
+        learned::model_points(cloud, n, meta.features, meta.preprocess.normal_radius_m, 2, rng);
+    ASSERT_EQ(mp.xyz.size(), n);
     const bool detector = kind == learned::ModelKind::detector;
     std::vector<Vec3f> third;  // nodes or keypoints
     if (detector) {
@@ -104,14 +114,19 @@ void check_parity(const std::string& model, learned::ModelKind kind) {
 }
 
 TEST(LearnedParity, RuntimeAndPythonAgreeToOneE5) {
-    check_parity(test::tiny_model("det_wide"), learned::ModelKind::detector);
-    check_parity(test::tiny_model("desc_known"), learned::ModelKind::descriptor);
-    // The committed models, once the repository has them (until then there is nothing to compare).
+    const std::vector<Vec3f> street = planes(20000, 4);
+    check_parity(test::tiny_model("det_wide"), learned::ModelKind::detector, street, 8192);
+    check_parity(test::tiny_model("desc_known"), learned::ModelKind::descriptor, street, 8192);
+    // Every committed model, on 16384 points of a real capture.
+    const std::vector<Vec3f> real = real_scan();
+    ASSERT_GT(real.size(), 16384u);
     for (const auto& [file, kind] :
          {std::pair{"usip/usip.pt", learned::ModelKind::detector},
-          std::pair{"usip_desc/usip_desc.pt", learned::ModelKind::descriptor}}) {
+          std::pair{"usip_desc/usip_desc.pt", learned::ModelKind::descriptor},
+          std::pair{"usip_desc_rs/usip_desc_rs.pt", learned::ModelKind::descriptor}}) {
         const fs::path p = fs::path(repository_root()) / "models" / file;
-        if (fs::exists(p)) check_parity(p.string(), kind);
+        ASSERT_TRUE(fs::exists(p)) << p << " is a committed model";
+        check_parity(p.string(), kind, real, 16384);
     }
 }
 

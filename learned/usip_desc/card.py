@@ -84,9 +84,11 @@ def write_card(folder, name):
         f"- Loss: training {sum(h['loss'] for h in head) / len(head):.3f} (first 50 "
         f"iterations) → {t['final_train_loss']:.3f} (last 50); validation {first['loss']:.3f} "
         f"→ {last['loss']:.3f}.",
-        f"- Validation: share of the repeatable keypoints (a keypoint of X' within ρ) whose "
-        f"nearest descriptor in X' is that keypoint: {first['match']:.3f} untrained → "
-        f"{last['match']:.3f}.",
+        f"- Validation (held-out street, on {'USIP' if usip else 'random'} keypoints like the "
+        f"training, so the two variants' numbers are not comparable: papers/002's Table 2 "
+        f"compares them on one detector): share of the repeatable keypoints (a keypoint of X' "
+        f"within ρ) whose nearest descriptor in X' is that keypoint: {first['match']:.3f} "
+        f"untrained → {last['match']:.3f}.",
         "- Loss curve: ![loss](loss.png)",
         f"- Trained at commit `{t['commit']}`.",
         "",
