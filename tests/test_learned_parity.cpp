@@ -59,11 +59,16 @@ std::vector<Vec3f> planes(size_t n, uint64_t seed) {
     return pts;
 }
 
-// The finite points of a real Kinect frame.
+// 20000 seeded random finite points of a real Kinect frame (the whole 300k-point frame would
+// make the street-sized normal radius of the committed models cost minutes).
 std::vector<Vec3f> real_scan() {
     ReadOptions drop;
     drop.non_finite = NonFinitePolicy::drop;
-    return read_cloud(std::string(PCB_TEST_DATA_DIR) + "/real/kinect_frame0.pcd", drop).points;
+    const Cloud c = read_cloud(std::string(PCB_TEST_DATA_DIR) + "/real/kinect_frame0.pcd", drop);
+    std::mt19937_64 rng(5);
+    std::vector<Vec3f> pts;
+    for (const size_t i : random_subset_indices(c.size(), 20000, rng)) pts.push_back(c.points[i]);
+    return pts;
 }
 
 // Runs `model` (a detector or descriptor) on the harness's inputs from `cloud` (n of its points)
