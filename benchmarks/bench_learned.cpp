@@ -3,7 +3,7 @@
 // runs on one LibTorch thread, docs/learned.md; `threads` speeds up the normals), and
 // `usip_desc` beside PCL's FPFH (the peer without a shared SPFH table) on the same 256
 // keypoints. The input: lidar_street scan_000 through a 0.1 m voxel grid, a seeded random subset
-// of 16384 points. Counters: points, keypoints; the descriptors also per keypoint (us).
+// of 16384 points. Counters: points, keypoints; the descriptors also seconds per keypoint.
 #include <benchmark/benchmark.h>
 
 #include "core/hash.hpp"
@@ -69,8 +69,8 @@ void describe(benchmark::State& state, const std::string& method, const json& gi
     Context ctx{1, static_cast<int>(state.range(0))};
     for (auto _ : state) benchmark::DoNotOptimize(desc->describe(scan(), kp, ctx));
     state.counters["keypoints"] = static_cast<double>(kp.size());
-    state.counters["us_per_keypoint"] = benchmark::Counter(
-        static_cast<double>(kp.size()) * 1e-6,
+    state.counters["s_per_keypoint"] = benchmark::Counter(
+        static_cast<double>(kp.size()),
         benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
 
