@@ -27,6 +27,8 @@ find_package(Threads REQUIRED)
 find_package(MPI QUIET COMPONENTS C)
 find_package(PCL 1.13 REQUIRED COMPONENTS common io filters search kdtree surface features keypoints registration sample_consensus)
 find_package(Open3D REQUIRED)
+# LibTorch (Debian libtorch-dev) for the TorchScript runtime of methods/learned/ only.
+find_package(Torch REQUIRED)
 # CGAL is header-only, but its exact number types call libgmp (libgmp-dev comes with libcgal-dev).
 find_library(GMP_LIBRARY gmp REQUIRED)
 
@@ -50,6 +52,12 @@ add_custom_target(pcb_build_info
 file(GLOB PCB_SOURCES CONFIGURE_DEPENDS
   core/*.cpp kernels/*/*.cpp methods/*/*.cpp metrics/*.cpp datasets/*.cpp harness/*.cpp)
 list(FILTER PCB_SOURCES EXCLUDE REGEX ".*/harness/main\\.cpp$")
+# LibTorch's one translation unit builds as a module of its own, libpcb_torch.so, that the
+# TorchScript runtime (methods/learned/torchscript_runtime.cpp) opens on the first model load:
+# only it sees LibTorch's headers and flags, and a process that runs no learned stage never loads
+# LibTorch (linked in, its operator registration would add ~1-2 s to every pcbench start).
+set(PCB_TORCH_SOURCES ${CMAKE_SOURCE_DIR}/methods/learned/torch_module.cpp)
+list(REMOVE_ITEM PCB_SOURCES ${PCB_TORCH_SOURCES})
 
 # One object library: self-registering adapters stay linked (a static archive would drop them).
 add_library(pcb_objects OBJECT ${PCB_SOURCES} ${PCB_BUILD_INFO})
@@ -66,10 +74,24 @@ target_link_libraries(pcb_objects PUBLIC
 # non-trapping (values are unchanged: IEEE arithmetic either way, no reassociation, no FMA).
 set_source_files_properties(kernels/fpfh/fpfh_kernel.cpp PROPERTIES
   COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
+# The normals candidate loop likewise (its lane selects vectorise; no reassociation, no FMA).
+set_source_files_properties(kernels/normals/normals_kernel.cpp PROPERTIES
+  COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
+
+add_library(pcb_torch MODULE ${PCB_TORCH_SOURCES})
+set_target_properties(pcb_torch PROPERTIES PREFIX "lib" LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}
+                                           CXX_VISIBILITY_PRESET hidden)
+target_include_directories(pcb_torch PRIVATE ${CMAKE_SOURCE_DIR})
+target_compile_options(pcb_torch PRIVATE ${PCB_WARNINGS})
+target_link_libraries(pcb_torch PRIVATE torch)
+target_link_libraries(pcb_objects PUBLIC ${CMAKE_DL_LIBS})
+set_source_files_properties(methods/learned/torchscript_runtime.cpp PROPERTIES
+  COMPILE_DEFINITIONS "PCB_TORCH_MODULE_PATH=\"$<TARGET_FILE:pcb_torch>\"")
 
 add_executable(pcbench harness/main.cpp)
 target_compile_options(pcbench PRIVATE ${PCB_WARNINGS})
 target_link_libraries(pcbench PRIVATE pcb_objects)
+add_dependencies(pcbench pcb_torch)  # opened at run time (pcb_tests depends on pcbench)
 
 if(PCB_BUILD_TESTS)
   enable_testing()
