@@ -216,7 +216,16 @@ Params resolve_params(const std::vector<ParamSpec>& specs, const json& given,
     }
     for (const auto& s : specs)
         if (!is_wildcard(s) && !out.contains(s.name)) out[s.name] = s.default_value;
-    return Params(out);
+    json identity = out;
+    for (const auto& s : specs)
+        if (!is_wildcard(s) && !s.identity_when_default && out.at(s.name) == s.default_value)
+            identity.erase(s.name);
+    return Params(out, identity);
+}
+
+ParamSpec added_later(ParamSpec spec) {
+    spec.identity_when_default = false;
+    return spec;
 }
 
 json parse_assignments(const std::vector<std::string>& assignments) {

@@ -56,6 +56,9 @@ struct ParamSpec {
     std::string doc;
     std::string unit;  // "m", "deg", "points", "" when unitless
     ParamContent content = ParamContent::none;
+    /// false for a parameter added after runs were recorded (added_later): while it holds its
+    /// default it stays out of every identity (dataset keys, data seeds, run ids).
+    bool identity_when_default = true;
 
     /// Checks and normalises one value (an integer given for a real becomes a real; a real with
     /// an integral value given for an integer becomes an integer). Returns an empty string when
@@ -74,6 +77,13 @@ ParamSpec param(std::string name, const char* def, std::string doc) = delete;
 /// `spec` marked as naming files (ParamContent), e.g. `names_files(param("command", ...),
 /// ParamContent::command)`.
 ParamSpec names_files(ParamSpec spec, ParamContent content);
+
+/// `spec` marked as added to a method, metric or dataset generator after runs were recorded:
+/// while its value equals its default it is left out of the identities (Params::identity_values:
+/// dataset keys, hence data seeds, and run ids), so adding it changes neither the ids nor the
+/// data of the runs that do not set it; set to any other value it enters like every parameter.
+/// The default must be the old behaviour.
+ParamSpec added_later(ParamSpec spec);
 
 /// The wildcard spec, named "*": a method whose spec list holds it accepts parameters of any
 /// other name that is an identifier ([A-Za-z_][A-Za-z0-9_]*) with a scalar value (bool, int,
@@ -107,12 +117,16 @@ public:
     bool boolean(const std::string& name) const;
     std::string str(const std::string& name) const;
     const json& values() const { return values_; }
+    /// values() without the added_later parameters that hold their defaults: what enters
+    /// dataset keys and run ids (harness/identity.cpp).
+    const json& identity_values() const { return identity_; }
 
 private:
-    explicit Params(json values) : values_(std::move(values)) {}
+    Params(json values, json identity) : values_(std::move(values)), identity_(std::move(identity)) {}
     friend Params resolve_params(const std::vector<ParamSpec>&, const json&, const std::string&);
     const json& at(const std::string& name) const;
     json values_ = json::object();
+    json identity_ = json::object();
 };
 
 /// Validates `given` (a JSON object) against `specs`, fills defaults, and returns the full set.

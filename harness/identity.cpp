@@ -8,7 +8,7 @@ namespace pcb {
 std::string dataset_key(const std::string& generator, int version, const Params& params,
                         const std::string& item) {
     return json{
-        {"generator", generator}, {"version", version}, {"params", params.values()}, {"item", item}}
+        {"generator", generator}, {"version", version}, {"params", params.identity_values()}, {"item", item}}
         .dump();
 }
 
@@ -16,7 +16,7 @@ std::string dataset_pair_key(const std::string& generator, int version, const Pa
                              const std::string& view_a, const std::string& view_b) {
     return json{{"generator", generator},
                 {"version", version},
-                {"params", params.values()},
+                {"params", params.identity_values()},
                 {"pair", {view_a, view_b}}}
         .dump();
 }
@@ -26,7 +26,7 @@ json stage_json(const StageConfig& s) {
     json j = {{"stage", s.stage},
               {"method", s.method},
               {"version", s.info->version},
-              {"params", s.params.values()}};
+              {"params", s.params.identity_values()}};
     if (!s.files.empty()) j["files"] = s.files;  // only methods that name files have the key
     return j;
 }
@@ -52,7 +52,7 @@ std::string run_id(const std::string& dataset_key, uint64_t manifest_seed,
 }
 
 std::string metric_entry(const MetricSpec& m) {
-    return json{{"metric", m.name}, {"version", m.info->version}, {"params", m.params.values()}}
+    return json{{"metric", m.name}, {"version", m.info->version}, {"params", m.params.identity_values()}}
         .dump();
 }
 

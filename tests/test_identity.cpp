@@ -50,6 +50,33 @@ TEST(Identity, DatasetKeysAreTheDocumentedCanonicalJson) {
 
 // Golden: sha256 of the canonical JSON below, computed with Python's hashlib (json.dumps with
 // sort_keys and no spaces gives the same bytes as nlohmann's dump of a sorted json).
+// A parameter added later (added_later) leaves the keys of the runs that keep its default as
+// they were without it, and enters them like any other once set.
+TEST(Identity, ParametersAddedLaterEnterKeysOnlyAwayFromTheirDefault) {
+    const std::vector<ParamSpec> before = {param("a", 1.0, any(), "a")};
+    std::vector<ParamSpec> after = before;
+    after.push_back(added_later(param("b", 0.0, any(), "b")));
+    const Params old_p = resolve_params(before, json::object(), "t");
+    const Params kept = resolve_params(after, json::object(), "t");
+    const Params set = resolve_params(after, {{"b", 0.5}}, "t");
+    const Params explicit_default = resolve_params(after, {{"b", 0.0}}, "t");
+    EXPECT_EQ(kept.values(), (json{{"a", 1.0}, {"b", 0.0}}));  // the method still sees it
+    EXPECT_EQ(dataset_key("g", 1, kept, "i"), dataset_key("g", 1, old_p, "i"));
+    EXPECT_EQ(dataset_key("g", 1, explicit_default, "i"), dataset_key("g", 1, old_p, "i"));
+    EXPECT_NE(dataset_key("g", 1, set, "i"), dataset_key("g", 1, old_p, "i"));
+    EXPECT_EQ(dataset_key("g", 1, set, "i"),
+              R"({"generator":"g","item":"i","params":{"a":1.0,"b":0.5},"version":1})");
+    // room_scan's Kinect effects were added this way: the default views keep their keys.
+    const DatasetInfo& room = *Registry::get().dataset("room_scan");
+    const Params defaults = resolve_params(room.params, json::object(), "t");
+    for (const char* name : {"projector_baseline_m", "dark_dropout", "dark_threshold",
+                             "grazing_dropout_deg", "depth_resolution_m", "invalid_left_px",
+                             "invalid_right_px"}) {
+        EXPECT_TRUE(defaults.values().contains(name)) << name;
+        EXPECT_FALSE(defaults.identity_values().contains(name)) << name;
+    }
+}
+
 TEST(Identity, RunIdIsTheSha256OfTheCanonicalJson) {
     const std::string key = dataset_key("mesh_sample", 1, mesh_sample_params(), "bunny00");
     const std::vector<StageConfig> stages = {stage("filter", "voxel_grid_pcl", {{"leaf_m", 0.05}})};
