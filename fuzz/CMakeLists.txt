@@ -50,7 +50,7 @@ add_library(pcb_fuzz_manifest STATIC
   ${PCB_ROOT}/harness/tables.cpp ${PCB_ROOT}/harness/record.cpp ${PCB_ROOT}/harness/collect.cpp
   ${PCB_ROOT}/core/params.cpp
   ${PCB_ROOT}/core/registry.cpp ${PCB_ROOT}/core/hash.cpp ${PCB_ROOT}/core/fs.cpp
-  ${PCB_ROOT}/core/types.cpp)
+  ${PCB_ROOT}/core/model_path.cpp ${PCB_ROOT}/core/types.cpp)
 target_include_directories(pcb_fuzz_manifest PUBLIC ${PCB_ROOT})
 target_compile_options(pcb_fuzz_manifest PUBLIC -fsanitize=fuzzer-no-link,address,undefined
                        -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g -O1)
