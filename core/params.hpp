@@ -122,7 +122,8 @@ public:
     const json& identity_values() const { return identity_; }
 
 private:
-    Params(json values, json identity) : values_(std::move(values)), identity_(std::move(identity)) {}
+    Params(json values, json identity)
+        : values_(std::move(values)), identity_(std::move(identity)) {}
     friend Params resolve_params(const std::vector<ParamSpec>&, const json&, const std::string&);
     const json& at(const std::string& name) const;
     json values_ = json::object();

@@ -277,26 +277,29 @@ PCB_REGISTER_GENERATOR(
           "no return where the ray meets the surface at a larger angle to its normal", "deg"),
     param("min_range_m", kCamera.min_range_m, at_least(0.0), "nearest depth that returns", "m"),
     param("max_range_m", kCamera.max_range_m, positive(), "farthest depth that returns", "m"),
-    added_later(param("projector_baseline_m", kCamera.projector_baseline_m, in_range(-1.0, 1.0),
-          "IR projector offset along the camera's x axis (Kinect: 0.075; 0 = off): a pixel "
-          "returns only where the projector sees its surface point too (a second ray cast), so "
-          "depth edges cast a shadow band f*b*(1/z_near - 1/z_far) px wide",
-          "m")),
-    added_later(param("dark_dropout", kCamera.dark_dropout, in_range(0.0, 1.0),
-          "chance that a black surface returns nothing, falling linearly to 0 at brightness "
-          "dark_threshold (0 = off)")),
-    added_later(param("dark_threshold", kCamera.dark_threshold, in_open_closed(0.0, 1.0),
-          "brightness ((r+g+b)/3 / 255 of the surface colour) from which dark_dropout is 0")),
+    added_later(
+        param("projector_baseline_m", kCamera.projector_baseline_m, in_range(-1.0, 1.0),
+              "IR projector offset along the camera's x axis (Kinect: 0.075; 0 = off): a pixel "
+              "returns only where the projector sees its surface point too (a second ray cast), so "
+              "depth edges cast a shadow band f*b*(1/z_near - 1/z_far) px wide",
+              "m")),
+    added_later(
+        param("dark_dropout", kCamera.dark_dropout, in_range(0.0, 1.0),
+              "chance that a black surface returns nothing, falling linearly to 0 at brightness "
+              "dark_threshold (0 = off)")),
+    added_later(
+        param("dark_threshold", kCamera.dark_threshold, in_open_closed(0.0, 1.0),
+              "brightness ((r+g+b)/3 / 255 of the surface colour) from which dark_dropout is 0")),
     added_later(param("grazing_dropout_deg", kCamera.grazing_dropout_deg, in_range(0.0, 90.0),
-          "incidence from which the chance of no return rises linearly to 1 at "
-          "max_incidence_deg (>= max_incidence_deg = off)",
-          "deg")),
+                      "incidence from which the chance of no return rises linearly to 1 at "
+                      "max_incidence_deg (>= max_incidence_deg = off)",
+                      "deg")),
     added_later(param("depth_resolution_m", kCamera.depth_resolution_m, at_least(0.0),
-          "returned depths rounded to this step (OpenNI: 0.001; 0 = off)", "m")),
+                      "returned depths rounded to this step (OpenNI: 0.001; 0 = off)", "m")),
     added_later(param("invalid_left_px", kCamera.invalid_left_px, at_least(0),
-          "image columns at the left edge that never return (0 = none)", "px")),
+                      "image columns at the left edge that never return (0 = none)", "px")),
     added_later(param("invalid_right_px", kCamera.invalid_right_px, at_least(0),
-          "image columns at the right edge that never return (0 = none)", "px")),
+                      "image columns at the right edge that never return (0 = none)", "px")),
     param("room_width_m", 6.0, positive(), "room extent along x", "m"),
     param("room_depth_m", 5.0, positive(), "room extent along y", "m"),
     param("room_height_m", 2.7, positive(), "floor to ceiling", "m"),

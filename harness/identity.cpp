@@ -7,8 +7,10 @@ namespace pcb {
 
 std::string dataset_key(const std::string& generator, int version, const Params& params,
                         const std::string& item) {
-    return json{
-        {"generator", generator}, {"version", version}, {"params", params.identity_values()}, {"item", item}}
+    return json{{"generator", generator},
+                {"version", version},
+                {"params", params.identity_values()},
+                {"item", item}}
         .dump();
 }
 
@@ -52,7 +54,8 @@ std::string run_id(const std::string& dataset_key, uint64_t manifest_seed,
 }
 
 std::string metric_entry(const MetricSpec& m) {
-    return json{{"metric", m.name}, {"version", m.info->version}, {"params", m.params.identity_values()}}
+    return json{
+        {"metric", m.name}, {"version", m.info->version}, {"params", m.params.identity_values()}}
         .dump();
 }
 

@@ -69,9 +69,9 @@ TEST(Identity, ParametersAddedLaterEnterKeysOnlyAwayFromTheirDefault) {
     // room_scan's Kinect effects were added this way: the default views keep their keys.
     const DatasetInfo& room = *Registry::get().dataset("room_scan");
     const Params defaults = resolve_params(room.params, json::object(), "t");
-    for (const char* name : {"projector_baseline_m", "dark_dropout", "dark_threshold",
-                             "grazing_dropout_deg", "depth_resolution_m", "invalid_left_px",
-                             "invalid_right_px"}) {
+    for (const char* name :
+         {"projector_baseline_m", "dark_dropout", "dark_threshold", "grazing_dropout_deg",
+          "depth_resolution_m", "invalid_left_px", "invalid_right_px"}) {
         EXPECT_TRUE(defaults.values().contains(name)) << name;
         EXPECT_FALSE(defaults.identity_values().contains(name)) << name;
     }
