@@ -20,6 +20,7 @@
 #include "harness/execute.hpp"
 #include "harness/manifest.hpp"
 #include "io_test_util.hpp"
+#include "kinect_stats.hpp"
 #include "test_util.hpp"
 
 namespace pcb {
@@ -30,30 +31,6 @@ std::string bytes_of(const std::string& path) {
     std::ostringstream s;
     s << in.rdbuf();
     return s.str();
-}
-
-// LZF decompression (Lehmann's liblzf format, which PCD binary_compressed uses): a control
-// byte < 32 copies that many + 1 literal bytes; else a back reference of length (ctrl >> 5) + 2
-// (7: plus the next byte) at distance ((ctrl & 31) << 8) + next byte + 1.
-std::vector<uint8_t> lzf_decompress(const uint8_t* in, size_t size, size_t out_size) {
-    std::vector<uint8_t> out;
-    out.reserve(out_size);
-    size_t i = 0;
-    while (i < size) {
-        const unsigned ctrl = in[i++];
-        if (ctrl < 32) {
-            out.insert(out.end(), in + i, in + i + ctrl + 1);
-            i += ctrl + 1;
-            continue;
-        }
-        size_t len = ctrl >> 5;
-        if (len == 7) len += in[i++];
-        const size_t back = ((ctrl & 31u) << 8) + in[i++] + 1;
-        const size_t from = out.size() - back;
-        for (size_t k = 0; k < len + 2; ++k) out.push_back(out[from + k]);
-    }
-    EXPECT_EQ(out.size(), out_size);
-    return out;
 }
 
 // Points of a binary_compressed PCD whose x, y and z are all finite, counted from the file's
@@ -79,7 +56,8 @@ size_t finite_points_by_hand(const std::string& path, size_t& total) {
     uint32_t compressed = 0, raw = 0;
     std::memcpy(&compressed, p, 4);
     std::memcpy(&raw, p + 4, 4);
-    const std::vector<uint8_t> cols = lzf_decompress(p + 8, compressed, raw);
+    const std::vector<uint8_t> cols = kinect::lzf_decompress(p + 8, compressed, raw);
+    EXPECT_EQ(cols.size(), raw);
     size_t finite = 0;
     for (size_t i = 0; i < total; ++i) {
         bool ok = true;
