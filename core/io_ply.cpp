@@ -168,6 +168,9 @@ size_t read_fixed(BinarySource& src, const PlyElement& el, PlySink& sink) {
         if (sink.slot[p] >= 0) kept.push_back({size, el.props[p].type, sink.slot[p]});
         size += type_size(el.props[p].type);
     }
+    // An element without properties has empty records: however many the header declares
+    // (a count near 2^63 would otherwise loop for hours), there is nothing to read.
+    if (size == 0) return el.count;
     size_t i = 0;
     for (const unsigned char* rec; i < el.count && (rec = src.record(size)); ++i) {
         for (const Kept& k : kept) sink.vals[k.slot] = src.decode_at(rec + k.offset, k.type);

@@ -123,6 +123,18 @@ TEST_F(IoPlyFiles, FacesBeforeVertices) {
     EXPECT_EQ(m.triangles[0], (std::array<int32_t, 3>{2, 1, 0}));
 }
 
+TEST_F(IoPlyFiles, ElementWithoutPropertiesAndHugeCount) {
+    // Empty records carry no bytes: a declared count near 2^63 is read at once (the fuzzer's
+    // hang), and the vertices after it still arrive.
+    std::string f =
+        "ply\nformat binary_little_endian 1.0\nelement junk 9000000000000000000\n"
+        "element vertex 1\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
+    f += std::string("\0\0\x80\x3f\0\0\0\x40\0\0\x40\x40", 12);  // 1, 2, 3 (float32 LE)
+    const Cloud c = read_ply_cloud(write_file("e.ply", f));
+    ASSERT_EQ(c.size(), 1u);
+    EXPECT_EQ(c.points[0], Vec3f(1.f, 2.f, 3.f));
+}
+
 TEST_F(IoPlyFiles, DispatchIgnoresExtensionCase) {
     const Cloud in = sample_cloud(true, false, false);
     write_cloud(path("UP.PLY"), in);
