@@ -51,7 +51,7 @@ RunRecord execute_run(const Plan& plan, const Run& run, const ExecOptions& opt, 
         std::shared_ptr<const DatasetItem> item = cache.get(run);
         record.timings_s.set("dataset", seconds_since(t0));
         const ChainOutputs out = run_chain(run, *item, opt.threads, record, stages);
-        score(run, *item, out, opt.threads, all_metrics(plan), record);
+        score(run, *item, out, opt.threads, all_metrics(plan, run), record);
         if (opt.keep_outputs) record.outputs = store_outputs(opt.out_dir, out);
     });
     record.provenance = provenance(opt.threads, run.seed, start, utc_now_iso());
@@ -75,7 +75,7 @@ RunRecord execute_run(const Plan& plan, const Run& run, int threads) {
 
 RunRecord rescore_run(const Plan& plan, const Run& run, RunRecord record, const ExecOptions& opt,
                       DatasetCache& cache, StageCache* stages) {
-    const auto metrics = missing_metrics(plan, record);
+    const auto metrics = missing_metrics(plan, run, record);
     if (metrics.empty()) return record;
     const std::string at = utc_now_iso();
     std::vector<std::string> names;

@@ -1,5 +1,6 @@
 #include "harness/manifest.hpp"
 
+#include <algorithm>
 #include <filesystem>
 #include <set>
 
@@ -24,6 +25,8 @@ struct Entry {  // one expanded entry of a stage or of the dataset list, before 
     ojson raw;  // a copy: the entry may come from a temporary list
     std::string pointer, name;
     detail::Expanded expanded;
+    std::vector<std::string>
+        only;  // a method entry's "datasets": the labels it runs on (all if empty)
 };
 
 std::string default_label(const std::string& name, const detail::Expanded& e) {
@@ -54,6 +57,35 @@ std::optional<RunLimits> entry_limits(const Entry& e, const std::string& file) {
     return read_limits(e.raw["limits"], file, e.pointer + "/limits");
 }
 
+// A method or metric entry's "datasets": the dataset labels it applies to (empty: all).
+std::vector<std::string> dataset_labels(const ojson& e, const std::string& file,
+                                        const std::string& p) {
+    std::vector<std::string> only;
+    if (!e.contains("datasets")) return only;
+    const ojson& l = e["datasets"];
+    if (!l.is_array() || l.empty())
+        fail(file, p + "/datasets",
+             "expected a non-empty list of dataset labels (the datasets this entry applies to)");
+    for (size_t j = 0; j < l.size(); ++j) {
+        if (!l[j].is_string())
+            fail(file, p + "/datasets/" + std::to_string(j), "expected a dataset label (a string)");
+        only.push_back(l[j].get<std::string>());
+    }
+    return only;
+}
+
+// Every label of `only` (at `pointer`/datasets) names a dataset of the plan.
+void check_labels(const std::vector<std::string>& only, const std::set<std::string>& labels,
+                  const std::string& file, const std::string& pointer) {
+    for (size_t j = 0; j < only.size(); ++j) {
+        if (labels.count(only[j])) continue;
+        std::string all;
+        for (const auto& l : labels) all += (all.empty() ? "" : ", ") + l;
+        fail(file, pointer + "/datasets/" + std::to_string(j),
+             "no dataset is labelled '" + only[j] + "'; labels: " + all);
+    }
+}
+
 // `single`: the list is the one entry of "dataset", whose pointer has no index.
 std::vector<Entry> read_entries(const ojson& list, const std::string& key, const std::string& file,
                                 const std::string& pointer, bool single = false) {
@@ -67,7 +99,10 @@ std::vector<Entry> read_entries(const ojson& list, const std::string& key, const
             check_keys(e, {key, "label", "params", "grid", "zip", "pairs", "limits", "tags"}, file,
                        p);
         else
-            check_keys(e, {key, "label", "params", "grid", "zip", "limits", "tags"}, file, p);
+            check_keys(e, {key, "label", "params", "grid", "zip", "limits", "tags", "datasets"},
+                       file, p);
+        const std::vector<std::string> only =
+            key == "method" ? dataset_labels(e, file, p) : std::vector<std::string>{};
         if (e.contains("tags")) {
             if (!e["tags"].is_object())
                 fail(file, p + "/tags",
@@ -100,7 +135,8 @@ std::vector<Entry> read_entries(const ojson& list, const std::string& key, const
         }
         if (e.contains("label") && !e["label"].is_string())
             fail(file, p + "/label", "expected a string");
-        for (auto& x : detail::expand_entry(e, *specs, file, p)) out.push_back({e, p, name, x});
+        for (auto& x : detail::expand_entry(e, *specs, file, p))
+            out.push_back({e, p, name, x, only});
     }
     return out;
 }
@@ -398,7 +434,7 @@ std::vector<MetricSpec> read_metrics(const ojson& m, const std::string& file) {
         if (e.is_string()) {
             name = e.get<std::string>();
         } else {
-            check_keys(e, {"metric", "params"}, file, p);
+            check_keys(e, {"metric", "params", "datasets"}, file, p);
             if (!e.contains("metric") || !e["metric"].is_string())
                 fail(file, p + "/metric", "expected the metric name");
             name = e["metric"].get<std::string>();
@@ -413,7 +449,8 @@ std::vector<MetricSpec> read_metrics(const ojson& m, const std::string& file) {
         for (const auto& [k, v] : given.items())
             params[k] = detail::check_value(info->params, k, v, file,
                                             p + "/params/" + pointer_token(k), name);
-        out.push_back({name, info, resolve_params(info->params, params, file + ": " + p)});
+        out.push_back({name, info, resolve_params(info->params, params, file + ": " + p),
+                       e.is_object() ? dataset_labels(e, file, p) : std::vector<std::string>{}, p});
     }
     return out;
 }
@@ -477,6 +514,7 @@ Plan make_plan(const ojson& m, const std::string& file, const std::optional<Plan
 
     std::map<std::string, std::vector<std::string>> seen;
     std::map<std::string, std::string> tag_axes;  // tag -> the pointer of an entry setting it
+    std::set<std::string> labels;                 // every dataset label
     for (const auto& combo : sweep.combos) {
         // A stage configuration depends on its entry and the sweep's combination only: made once
         // per combination (on first use, so errors come in the same order), not once per item.
@@ -497,8 +535,16 @@ Plan make_plan(const ojson& m, const std::string& file, const std::optional<Plan
                                            plan.stage_names[s], combo, file, plan.origin);
                         stages.push_back(*c);
                     }
+                    bool applies = true;  // every entry whose "datasets" lists this label
+                    for (size_t s = 0; s < plan.stage_names.size(); ++s) {
+                        const auto& only = entries[plan.stage_names[s]][pos[s]].only;
+                        if (!only.empty() &&
+                            std::find(only.begin(), only.end(), d.label) == only.end())
+                            applies = false;
+                    }
+                    labels.insert(d.label);
                     check_chain(stages, file);
-                    add_run(plan, d, stages, file, seen, tag_axes);
+                    if (applies) add_run(plan, d, stages, file, seen, tag_axes);
                     size_t s = plan.stage_names.size();
                     while (s > 0 && ++pos[s - 1] == entries[plan.stage_names[s - 1]].size())
                         pos[--s] = 0;
@@ -506,6 +552,9 @@ Plan make_plan(const ojson& m, const std::string& file, const std::optional<Plan
                 }
             }
     }
+    for (const auto& stage : plan.stage_names)
+        for (const auto& e : entries[stage]) check_labels(e.only, labels, file, e.pointer);
+    for (const auto& m : plan.metrics) check_labels(m.only, labels, file, m.pointer);
     std::set<std::string> names;
     for (const auto& r : plan.runs)
         for (const auto& [k, v] : r.axes.items())

@@ -254,17 +254,19 @@ private:
 
 }  // namespace
 
-std::vector<const MetricSpec*> all_metrics(const Plan& plan) {
+std::vector<const MetricSpec*> all_metrics(const Plan& plan, const Run& run) {
     std::vector<const MetricSpec*> out;
-    for (const auto& m : plan.metrics) out.push_back(&m);
+    for (const auto& m : plan.metrics)
+        if (m.applies_to(run.dataset.label)) out.push_back(&m);
     return out;
 }
 
-std::vector<const MetricSpec*> missing_metrics(const Plan& plan, const RunRecord& record) {
+std::vector<const MetricSpec*> missing_metrics(const Plan& plan, const Run& run,
+                                               const RunRecord& record) {
     const std::set<std::string> have(record.metric_entries.begin(), record.metric_entries.end());
     std::vector<const MetricSpec*> out;
-    for (const auto& m : plan.metrics)
-        if (!have.count(metric_entry(m))) out.push_back(&m);
+    for (const MetricSpec* m : all_metrics(plan, run))
+        if (!have.count(metric_entry(*m))) out.push_back(m);
     return out;
 }
 
@@ -328,7 +330,7 @@ void score(const Run& run, const DatasetItem& item, const ChainOutputs& out, int
 void run_pipeline(const Plan& plan, const Run& run, const DatasetItem& item, int threads,
                   RunRecord& record, StageCache* cache) {
     const ChainOutputs out = run_chain(run, item, threads, record, cache);
-    score(run, item, out, threads, all_metrics(plan), record);
+    score(run, item, out, threads, all_metrics(plan, run), record);
 }
 
 }  // namespace pcb

@@ -40,10 +40,11 @@ void score(const Run& run, const DatasetItem& item, const ChainOutputs& out, int
            const std::vector<const MetricSpec*>& metrics, RunRecord& record);
 
 /// Every metric of the plan.
-std::vector<const MetricSpec*> all_metrics(const Plan& plan);
+std::vector<const MetricSpec*> all_metrics(const Plan& plan, const Run& run);
 /// The plan's metrics that `record` does not list in its metric_entries (all of them for a
 /// record without the list).
-std::vector<const MetricSpec*> missing_metrics(const Plan& plan, const RunRecord& record);
+std::vector<const MetricSpec*> missing_metrics(const Plan& plan, const Run& run,
+                                               const RunRecord& record);
 
 /// run_chain, then score with every metric of the plan.
 void run_pipeline(const Plan& plan, const Run& run, const DatasetItem& item, int threads,

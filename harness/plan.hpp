@@ -3,6 +3,7 @@
 // harness/manifest.hpp makes a Plan from a manifest; harness/identity.hpp names and seeds it.
 #pragma once
 
+#include <algorithm>
 #include <optional>
 #include <string>
 #include <vector>
@@ -97,6 +98,13 @@ struct MetricSpec {
     std::string name;
     const MetricInfo* info = nullptr;
     Params params;
+    std::vector<std::string> only;  // "datasets": the dataset labels it scores (all when empty)
+    std::string pointer;            // "/metrics/<i>"
+
+    /// Whether the metric scores runs of the dataset labelled `label`.
+    bool applies_to(const std::string& label) const {
+        return only.empty() || std::find(only.begin(), only.end(), label) != only.end();
+    }
 };
 
 /// Per-run limits of an isolated run (harness/worker.hpp): past `wall_s` seconds the worker is

@@ -421,7 +421,7 @@ RunSummary run_plan(const Plan& plan, const RunOptions& opt) {
         auto it = stored.find(r.run_id);
         const bool ok = it != stored.end() && it->second.ok();
         if ((opt.resume || opt.rescore_only) && ok) {
-            if (missing_metrics(plan, it->second).empty()) {
+            if (missing_metrics(plan, r, it->second).empty()) {
                 ++summary.skipped;
                 continue;
             }

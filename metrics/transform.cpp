@@ -66,8 +66,13 @@ std::map<std::string, double> transform_error(const MetricInput& in, const Param
     const double cos_angle = std::clamp((dR.trace() - 1.0) / 2.0, -1.0, 1.0);
     const double rre = std::acos(cos_angle) * kDegPerRad;
     const double euler_sum = euler_zyx(dR).cwiseAbs().sum() * kDegPerRad;
+    const double tau_t = params.real("trans_threshold_m"), tau_r = params.real("rot_threshold_deg");
+    // geodesic: ours (strict); euler_sum: what 3DFeat-Net's/USIP's evaluation code counts (<=,
+    // on the Euler-angle sum, and an aligner that computed no pose is a failure).
+    const bool euler = params.str("rre_convention") == "euler_sum";
+    const bool computed = !in.alignment || in.alignment->converged;
     const bool ok =
-        rte < params.real("trans_threshold_m") && rre < params.real("rot_threshold_deg");
+        euler ? computed && rte <= tau_t && euler_sum <= tau_r : rte < tau_t && rre < tau_r;
     std::map<std::string, double> out = {{"rte_m", rte},
                                          {"rre_deg", rre},
                                          {"rre_euler_sum_deg", euler_sum},
@@ -91,22 +96,34 @@ PCB_REGISTER_METRIC(
                  "radius R of the ball; 0 = the bounding radius of the mapped source cloud", "m")),
     output("rms_deviation_m", Direction::lower, "m", "RMS displacement over the ball"));
 PCB_REGISTER_METRIC(
-    "transform_error", transform_error, 1,
+    "transform_error", transform_error, 2,
     "registration errors of T_est against T_gt (T_target_source): rte_m = ||t_est - t_gt||; "
     "rre_deg = arccos(clamp((trace(R_gt^T R_est) - 1)/2, -1, 1)) (geodesic); "
     "rre_euler_sum_deg = sum |Euler angles of R_gt^T R_est|, ZYX sequence (R = Rz Ry Rx, "
     "MATLAB rotm2eul default, as 3DFeat-Net/USIP compareTransform; = transforms3d 'sxyz'); "
-    "success = rte_m < trans_threshold_m and rre_deg < rot_threshold_deg (strict; KITTI/"
-    "Oxford 2 m, 5 deg); fail_pct = 100 (1 - success), whose mean over pairs is Fail %. "
+    "success (rre_convention geodesic) = rte_m < trans_threshold_m and rre_deg < "
+    "rot_threshold_deg (strict; KITTI/Oxford 2 m, 5 deg); (euler_sum, as 3DFeat-Net's/USIP's "
+    "evaluation code) = the aligner computed a pose (converged) and rte_m <= trans_threshold_m "
+    "and rre_euler_sum_deg <= rot_threshold_deg; fail_pct = 100 (1 - success), whose mean over "
+    "pairs is Fail %. "
     "The *_ok values are reported for successful pairs only: their mean/std over pairs are "
     "the mean/std over successful pairs",
-    params(param("trans_threshold_m", 2.0, positive(), "success needs rte_m below this", "m"),
-           param("rot_threshold_deg", 5.0, positive(), "success needs rre_deg below this", "deg")),
+    params(param("trans_threshold_m", 2.0, positive(),
+                 "success needs rte_m below this (at most this for euler_sum)", "m"),
+           param("rot_threshold_deg", 5.0, positive(),
+                 "success needs the RRE of rre_convention below this (at most this for "
+                 "euler_sum)",
+                 "deg"),
+           param("rre_convention", "geodesic", one_of({"geodesic", "euler_sum"}),
+                 "which RRE decides success: geodesic (rre_deg, strict <, the default) or "
+                 "euler_sum (rre_euler_sum_deg, <= on both errors, a pose the aligner could not "
+                 "compute a failure: 3DFeat-Net's/USIP's counting, for papers/002's Fail %)")),
     output("rte_m", Direction::lower, "m", "relative translation error"),
     output("rre_deg", Direction::lower, "deg", "geodesic relative rotation error"),
     output("rre_euler_sum_deg", Direction::lower, "deg",
            "sum of |ZYX Euler angles| of R_gt^T R_est (3DFeat-Net/USIP RRE)"),
-    output("success", Direction::higher, "", "1 if rte_m and rre_deg are below the thresholds"),
+    output("success", Direction::higher, "",
+           "1 if rte_m and the rre_convention's RRE are within the thresholds"),
     output("fail_pct", Direction::lower, "%", "100 (1 - success); mean over pairs = Fail %"),
     output("rte_m_ok", Direction::lower, "m", "rte_m of a successful pair (absent otherwise)"),
     output("rre_deg_ok", Direction::lower, "deg",

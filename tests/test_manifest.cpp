@@ -19,6 +19,7 @@
 #include "core/registry.hpp"
 #include "harness/labels.hpp"
 #include "harness/manifest.hpp"
+#include "harness/pipeline.hpp"
 
 namespace {
 
@@ -313,6 +314,75 @@ TEST(ManifestExpand, DatasetsListOfSeveralEntries) {
         EXPECT_EQ(p.runs[i].dataset.pointer, "/datasets/" + std::to_string(i / 2)) << i;
         EXPECT_EQ(p.runs[i].stages[0].method, methods[i % 2]) << i;
     }
+}
+
+TEST(ManifestExpand, EntryDatasetsRestrictItToThoseLabels) {
+    // Different scales per dataset: the same label with other parameters on other datasets.
+    ojson m = without(base(), "/dataset");
+    m["datasets"] = ojson::parse(R"([
+        {"generator": "mesh_sample", "label": "bunny", "params": {"mesh": "bunny00", "points": 200, "gt_points": 200}},
+        {"generator": "mesh_sample", "label": "sphere", "params": {"mesh": "sphere", "points": 200, "gt_points": 200}},
+        {"generator": "mesh_sample", "label": "cow", "params": {"mesh": "cow", "points": 200, "gt_points": 200}}
+    ])");
+    m["stages"]["filter"] = ojson::parse(R"([
+        {"method": "voxel_grid_pcl", "label": "voxel", "params": {"leaf_m": 0.05}, "datasets": ["bunny", "cow"]},
+        {"method": "voxel_grid_pcl", "label": "voxel", "params": {"leaf_m": 0.1}, "datasets": ["sphere"]},
+        {"method": "random_sample", "params": {"points": 50}}
+    ])");
+    const pcb::Plan p = plan_of(m);
+    ASSERT_EQ(p.runs.size(), 6u);  // per dataset: its voxel entry and random_sample
+    const char* labels[] = {"bunny", "bunny", "sphere", "sphere", "cow", "cow"};
+    const double leaves[] = {0.05, 0, 0.1, 0, 0.05, 0};
+    for (size_t i = 0; i < 6; ++i) {
+        EXPECT_EQ(p.runs[i].axes["dataset"], labels[i]) << i;
+        if (leaves[i] == 0) {
+            EXPECT_EQ(p.runs[i].stages[0].method, "random_sample") << i;
+        } else {
+            EXPECT_EQ(p.runs[i].axes["filter"], "voxel") << i;
+            EXPECT_EQ(p.runs[i].stages[0].params.real("leaf_m"), leaves[i]) << i;
+        }
+    }
+    // The restriction is not part of the run: same id as the unrestricted entry's run.
+    ojson plain = m;
+    plain["stages"]["filter"] =
+        ojson::parse(R"([{"method": "voxel_grid_pcl", "params": {"leaf_m": 0.05}}])");
+    EXPECT_EQ(plan_of(plain).runs[0].run_id, p.runs[0].run_id);
+
+    EXPECT_TRUE(fails_at(
+        with(m, "/stages/filter/1/datasets", ojson::parse(R"(["sphere", "sphear"])")),
+        "/stages/filter/1/datasets/1", {"no dataset is labelled 'sphear'", "bunny, cow, sphere"}));
+    EXPECT_TRUE(fails_at(with(m, "/stages/filter/1/datasets", ojson::array()),
+                         "/stages/filter/1/datasets", {"non-empty list"}));
+    EXPECT_TRUE(fails_at(with(m, "/stages/filter/1/datasets", ojson::parse("[3]")),
+                         "/stages/filter/1/datasets/0", {"dataset label"}));
+    EXPECT_TRUE(
+        fails_at(with(m, "/stages/filter/1/datasets", "sphere"), "/stages/filter/1/datasets"));
+}
+
+TEST(ManifestExpand, MetricDatasetsScoreOnlyThoseLabels) {
+    // One metric with another parameter per dataset scale: each entry scores its own datasets.
+    ojson m = without(base(), "/dataset");
+    m["datasets"] = ojson::parse(R"([
+        {"generator": "mesh_sample", "label": "bunny", "params": {"mesh": "bunny00", "points": 200, "gt_points": 200}},
+        {"generator": "mesh_sample", "label": "sphere", "params": {"mesh": "sphere", "points": 200, "gt_points": 200}}
+    ])");
+    m["metrics"] = ojson::parse(R"([
+        {"metric": "fscore", "params": {"tau": 0.01}, "datasets": ["bunny"]},
+        {"metric": "fscore", "params": {"tau": 0.02}, "datasets": ["sphere"]},
+        "hausdorff"
+    ])");
+    const pcb::Plan p = plan_of(m);
+    ASSERT_EQ(p.runs.size(), 4u);
+    for (const auto& r : p.runs) {
+        const auto metrics = pcb::all_metrics(p, r);
+        ASSERT_EQ(metrics.size(), 2u);
+        const bool bunny = r.dataset.label == "bunny";
+        EXPECT_EQ(metrics[0]->params.real("tau"), bunny ? 0.01 : 0.02) << r.dataset.label;
+        EXPECT_EQ(metrics[1]->name, "hausdorff");
+    }
+    EXPECT_TRUE(fails_at(with(m, "/metrics/1/datasets", ojson::parse(R"(["Sphere"])")),
+                         "/metrics/1/datasets/0", {"no dataset is labelled 'Sphere'"}));
+    EXPECT_TRUE(fails_at(with(m, "/metrics/1/datasets", ojson::object()), "/metrics/1/datasets"));
 }
 
 TEST(ManifestExpand, StagesMakeAProductFirstStageSlowest) {

@@ -256,5 +256,48 @@ TEST(TransformMetrics, SuccessThresholdsAreStrict) {
     EXPECT_EQ(v.count("rre_deg_ok"), 0u);
 }
 
+TEST(TransformMetrics, EulerSumConventionCountsAsTheUsipCode) {
+    // rre_convention euler_sum: success = rte <= tau_t and Euler sum <= tau_r (both inclusive),
+    // and an aligner that found no transform fails whatever its guess.
+    const json euler = {{"rre_convention", "euler_sum"}};
+    Pose T_est = Pose::Identity();
+    T_est.translation() = Vec3d(2.0, 0, 0);  // exactly 2 m: a success here, a failure geodesic
+    EXPECT_EQ(eval("transform_error", poses(T_est, Pose::Identity()), euler).at("success"), 1.0);
+    EXPECT_EQ(eval("transform_error", poses(T_est, Pose::Identity())).at("success"), 0.0);
+    T_est.translation() = Vec3d(std::nextafter(2.0, 3.0), 0, 0);
+    EXPECT_EQ(eval("transform_error", poses(T_est, Pose::Identity()), euler).at("fail_pct"), 100.0);
+
+    // Rotation about two axes: geodesic 4.2 deg passes 5 deg, the Euler sum (about 5.9) fails.
+    T_est = Pose::Identity();
+    T_est.linear() = rot(0, 3.0) * rot(1, 3.0);
+    auto g = eval("transform_error", poses(T_est, Pose::Identity()));
+    auto e = eval("transform_error", poses(T_est, Pose::Identity()), euler);
+    ASSERT_LT(g.at("rre_deg"), 5.0);
+    ASSERT_GT(g.at("rre_euler_sum_deg"), 5.0);
+    EXPECT_EQ(g.at("success"), 1.0);
+    EXPECT_EQ(e.at("success"), 0.0);
+    EXPECT_EQ(e.count("rre_euler_sum_deg_ok"), 0u);
+    EXPECT_EQ(e.at("rre_deg"), g.at("rre_deg"));  // the errors themselves do not change
+    // The Euler sum exactly at the threshold succeeds (<=).
+    e = eval("transform_error", poses(T_est, Pose::Identity()),
+             {{"rre_convention", "euler_sum"}, {"rot_threshold_deg", g.at("rre_euler_sum_deg")}});
+    EXPECT_EQ(e.at("success"), 1.0);
+    EXPECT_EQ(e.at("rre_euler_sum_deg_ok"), e.at("rre_euler_sum_deg"));
+
+    // No pose computed: a failure under euler_sum even when the guess is exact; geodesic keeps
+    // judging the pose it is given.
+    Alignment none;
+    none.converged = false;
+    const Pose exact = Pose::Identity();
+    MetricInput in = poses(exact, exact);
+    in.alignment = &none;
+    EXPECT_EQ(eval("transform_error", in, euler).at("success"), 0.0);
+    EXPECT_EQ(eval("transform_error", in).at("success"), 1.0);
+    none.converged = true;
+    EXPECT_EQ(eval("transform_error", in, euler).at("success"), 1.0);
+
+    EXPECT_THROW(eval("transform_error", in, {{"rre_convention", "euler"}}), Error);
+}
+
 }  // namespace
 }  // namespace pcb

@@ -92,7 +92,7 @@ class Checkpoint:
         self.path = os.path.join(args.work, "checkpoint.pt")
         self.settings = {k: v for k, v in vars(args).items()
                          if k not in ("minutes", "checkpoint_every", "out", "work", "pcbench",
-                                      "threads", "commit")}
+                                      "threads", "commit", "command")}
 
     def resume(self, model, opt, gen, log):
         """(history, iteration, training seconds) to continue from, fresh when none fits."""

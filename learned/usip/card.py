@@ -27,7 +27,8 @@ def write_card(folder):
     first_val, last_val = history["val"][0], history["val"][-1]
     head = history["train"][:50]
     lines = [
-        "# `usip` — USIP keypoint detector, trained here",
+        f"# `{os.path.basename(os.path.normpath(folder))}` — USIP keypoint detector, trained "
+        "here",
         "",
         "The USIP detector of papers/002 (Li & Lee, ICCV 2019) in a small version that trains on "
         "this project's 2-core CPU within an hour: network and losses written for pcbench from "
@@ -73,8 +74,8 @@ def write_card(folder):
         "second (rotation about z, translation U(−0.5, 0.5)³ m), jitter N(0, 0.04) clipped at "
         "0.12 m on points and nodes, N(0, 0.01) clipped at 0.05 on the features.",
         f"- Data hash (SHA-256 of the training clouds and features): `{t['data_hash']}`.",
-        "- Regenerate: `scripts/train usip` (makes the data with the harness, trains, exports "
-        "this folder; resumable).",
+        f"- Regenerate: `{t.get('command', 'scripts/train usip')}` (makes the data with the "
+        "harness, trains, exports this folder; resumable).",
         "",
         "## Training",
         f"- Loss L = L_c + λ (L_p(src) + L_p(dst)), probabilistic chamfer + point-to-point, "
@@ -86,7 +87,8 @@ def write_card(folder):
         f"- Wall time on this project's 2-core machine: {t['wall_s'] / 60:.1f} min training "
         f"({t['wall_s'] / t['iters']:.2f} s per iteration, "
         f"{t['iters'] * t['pairs_per_batch'] / t['wall_s']:.2f} pairs/s) plus "
-        f"{t['data_s'] / 60:.1f} min making the data; torch {meta['torch_version']}, 2 threads.",
+        f"{t['data_s'] / 60:.1f} min making the data; torch {meta['torch_version']}, "
+        f"{t.get('threads', 2)} thread(s).",
         f"- Losses: training {sum(h['loss'] for h in head) / len(head):.3f} (first 50 "
         f"iterations) → {t['final_train_loss']:.3f} (last 50); validation (held-out street, "
         f"fixed pairs) {first_val['loss']:.3f} at start → {last_val['loss']:.3f} (L_c "

@@ -135,6 +135,9 @@ def main():
     trainer.add_common_args(ap, iters=800)
     args = ap.parse_args()
     args.commit = trainer.git_commit()  # the code being trained (before HEAD moves)
+    # The command that regenerates this model (the card prints it): the options as given.
+    args.command = " ".join(["scripts/train", "usip"] + [a for a in sys.argv[1:]
+                                                         if not a.startswith("--pcbench")])
     log = trainer.logger(args.work)
     train, val, data_s = trainer.load_data(args, log)
     vgen = torch.Generator().manual_seed(args.seed + 2000)
@@ -216,7 +219,8 @@ def export(model, args, history, train, val, iters, stopped_early, train_s, data
                      "wall_s": round(train_s, 1), "data_s": round(data_s, 1),
                      "final_train_loss": sum(h["loss"] for h in tail) / len(tail),
                      "final_val_loss": last["loss"], "final_val_rep128": last["rep128"],
-                     "stopped_early": stopped_early, "commit": args.commit},
+                     "stopped_early": stopped_early, "commit": args.commit,
+                     "command": args.command, "threads": args.threads},
         "deviations": [
             "smaller network than the paper (c1 64, F2 256, point_k 32, node_k 8; 0.3 M "
             "parameters against 1.2 M)",
