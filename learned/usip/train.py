@@ -127,7 +127,9 @@ def main():
     ap.add_argument("--work", default=os.path.join(ROOT, "build", "train", "usip"),
                     help="data cache, checkpoints and log (default build/train/usip)")
     ap.add_argument("--pairs", type=int, default=4, help="pairs per batch (BN sees 2x)")
-    ap.add_argument("--lam", type=float, default=1.0, help="point-to-point weight λ")
+    ap.add_argument("--lam", type=float, default=0.01,
+                    help="point-to-point weight λ (default 0.01: the paper's KITTI value, and the "
+                         "best of the λ sweep on the validation street, models/usip_lambda_*)")
     ap.add_argument("--points", type=int, default=8192, help="points per cloud N")
     ap.add_argument("--nodes", type=int, default=256, help="nodes per cloud M")
     ap.add_argument("--node-subset", type=float, default=0.25,
@@ -228,7 +230,7 @@ def export(model, args, history, train, val, iters, stopped_early, train_s, data
             "groups by ball)",
             "trained on simulated lidar_street scans (reserved layout seeds), not KITTI/Oxford",
             "features: radius-PCA normals and curvature (r 0.9 m) on the N-point subset",
-            "lambda 1 (the KITTI default is 0.01; the Oxford run used 1)"],
+            f"lambda {args.lam:g} (the paper's KITTI default is 0.01; its Oxford run used 1)"],
     }
     path = os.path.join(args.out, "usip.pt")
     torch.jit.save(frozen, path + ".tmp", _extra_files={"pcbench.json": json.dumps(meta)})
