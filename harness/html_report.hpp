@@ -24,7 +24,7 @@
 namespace pcb {
 
 /// Rows of the runs table of index.html at most (the first ones in plan order).
-inline constexpr size_t kMaxIndexRuns = 5000;
+inline constexpr size_t kMaxIndexRuns = 4000;
 
 /// The file name of a run's page under DIR/report/runs/ ("<run_id>.html"; characters other
 /// than letters, digits, '-', '_' and '.' replaced by '_').

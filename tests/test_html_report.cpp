@@ -281,10 +281,14 @@ TEST_F(HtmlReport, LargeFoldersKeepTheIndexSmall) {
     const std::string html = pcb::read_file(dir + "/report/index.html");
     EXPECT_LT(html.size(), 4u << 20);
     EXPECT_NE(html.find("id=\"runs-truncated\""), std::string::npos);
-    EXPECT_NE(html.find("the first 5000 of 5037 runs"), std::string::npos);
-    EXPECT_NE(html.find("5000 of 5000 runs"), std::string::npos);
-    EXPECT_NE(html.find(">run104999</a>"), std::string::npos);
-    EXPECT_EQ(html.find(">run105000</a>"), std::string::npos);
+    const std::string k = std::to_string(pcb::kMaxIndexRuns);
+    EXPECT_NE(html.find("the first " + k + " of " + std::to_string(n) + " runs"),
+              std::string::npos);
+    EXPECT_NE(html.find(k + " of " + k + " runs"), std::string::npos);
+    EXPECT_NE(html.find(">run" + std::to_string(100000 + pcb::kMaxIndexRuns - 1) + "</a>"),
+              std::string::npos);
+    EXPECT_EQ(html.find(">run" + std::to_string(100000 + pcb::kMaxIndexRuns) + "</a>"),
+              std::string::npos);
     EXPECT_NE(html.find("<th>dataset.points</th>"), std::string::npos);
     EXPECT_EQ(html.find(std::string(1000, 'e')), std::string::npos);
     EXPECT_EQ(pcb::test::list_files(dir + "/report/runs").size(), n);  // every run has its page

@@ -128,7 +128,11 @@ TEST(LearnedParity, RuntimeAndPythonAgreeToOneE5) {
     for (const auto& [file, kind] :
          {std::pair{"usip/usip.pt", learned::ModelKind::detector},
           std::pair{"usip_desc/usip_desc.pt", learned::ModelKind::descriptor},
-          std::pair{"usip_desc_rs/usip_desc_rs.pt", learned::ModelKind::descriptor}}) {
+          std::pair{"usip_desc_rs/usip_desc_rs.pt", learned::ModelKind::descriptor},
+          std::pair{"usip_lambda_0.01/usip.pt", learned::ModelKind::detector},
+          std::pair{"usip_lambda_0.1/usip.pt", learned::ModelKind::detector},
+          std::pair{"usip_lambda_1/usip.pt", learned::ModelKind::detector},
+          std::pair{"usip_lambda_10/usip.pt", learned::ModelKind::detector}}) {
         const fs::path p = fs::path(repository_root()) / "models" / file;
         ASSERT_TRUE(fs::exists(p)) << p << " is a committed model";
         check_parity(p.string(), kind, real, 16384);

@@ -44,6 +44,21 @@ def git_commit():
         return "unknown"
 
 
+def retrain_command(name, argv):
+    """`scripts/train NAME OPTIONS` for the card: argv without --pcbench and its value (the
+    script passes the binary it built)."""
+    kept, skip = [], False
+    for a in argv:
+        if skip:
+            skip = False
+        elif a == "--pcbench":
+            skip = True
+        elif not a.startswith("--pcbench=") and not (a.startswith("/") and
+                                                      a.endswith("/pcbench")):
+            kept.append(a)
+    return " ".join(["scripts/train", name] + kept)
+
+
 def logger(work):
     """A log function writing time-stamped lines to stdout and work/log.txt."""
     os.makedirs(work, exist_ok=True)

@@ -8,6 +8,7 @@ import torch
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, ROOT)
+from learned.common import trainer  # noqa: E402
 from learned.usip.model import UsipDetector  # noqa: E402
 
 
@@ -74,7 +75,7 @@ def write_card(folder):
         "second (rotation about z, translation U(−0.5, 0.5)³ m), jitter N(0, 0.04) clipped at "
         "0.12 m on points and nodes, N(0, 0.01) clipped at 0.05 on the features.",
         f"- Data hash (SHA-256 of the training clouds and features): `{t['data_hash']}`.",
-        f"- Regenerate: `{t.get('command', 'scripts/train usip')}` (makes the data with the "
+        f"- Regenerate: `{trainer.retrain_command('usip', t.get('command', 'scripts/train usip').split()[2:])}` (makes the data with the "
         "harness, trains, exports this folder; resumable).",
         "",
         "## Training",
@@ -87,7 +88,9 @@ def write_card(folder):
         f"- Wall time on this project's 2-core machine: {t['wall_s'] / 60:.1f} min training "
         f"({t['wall_s'] / t['iters']:.2f} s per iteration, "
         f"{t['iters'] * t['pairs_per_batch'] / t['wall_s']:.2f} pairs/s) plus "
-        f"{t['data_s'] / 60:.1f} min making the data; torch {meta['torch_version']}, "
+        + (f"{t['data_s'] / 60:.1f} min making the data" if t['data_s'] >= 30
+           else "the data from the cache of an earlier run (making it takes about 3.5 min)")
+        + f"; torch {meta['torch_version']}, "
         f"{t.get('threads', 2)} thread(s).",
         f"- Losses: training {sum(h['loss'] for h in head) / len(head):.3f} (first 50 "
         f"iterations) → {t['final_train_loss']:.3f} (last 50); validation (held-out street, "

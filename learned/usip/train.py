@@ -138,8 +138,7 @@ def main():
     args = ap.parse_args()
     args.commit = trainer.git_commit()  # the code being trained (before HEAD moves)
     # The command that regenerates this model (the card prints it): the options as given.
-    args.command = " ".join(["scripts/train", "usip"] + [a for a in sys.argv[1:]
-                                                         if not a.startswith("--pcbench")])
+    args.command = trainer.retrain_command("usip", sys.argv[1:])
     log = trainer.logger(args.work)
     train, val, data_s = trainer.load_data(args, log)
     vgen = torch.Generator().manual_seed(args.seed + 2000)

@@ -6,6 +6,7 @@ with its card. Run through `scripts/train usip_desc` (and `scripts/train usip_de
 random --out models/usip_desc_rs`). Resumable like learned/usip/train.py.
 """
 import argparse
+import hashlib
 import json
 import os
 import sys
@@ -134,6 +135,10 @@ def main():
     trainer.add_common_args(ap, iters=1200)
     args = ap.parse_args()
     args.commit = trainer.git_commit()
+    # The detector's content is a setting: a checkpoint trained on another detector's keypoints
+    # does not resume.
+    args.detector_sha256 = hashlib.sha256(open(args.detector, "rb").read()).hexdigest() \
+        if args.keypoints == "usip" else ""
     name = "usip_desc" if args.keypoints == "usip" else "usip_desc_rs"
     args.out = args.out or os.path.join(ROOT, "models", name)
     args.work = args.work or os.path.join(ROOT, "build", "train", os.path.basename(args.out))
@@ -235,6 +240,7 @@ def export(model, args, name, history, train, val, iters, stopped_early, train_s
                      "keypoints": args.keypoints,
                      "detector": os.path.relpath(args.detector, ROOT)
                      if args.keypoints == "usip" else None,
+                     "detector_sha256": args.detector_sha256 or None,
                      "radius_m": args.radius, "samples": args.samples, "gamma": args.gamma,
                      "rho_m": args.rho, "xi": args.xi if args.keypoints == "usip" else None,
                      "xi_quantile": args.xi_quantile if args.keypoints == "usip" else None,
