@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <map>
+#include <set>
 #include <sstream>
 
 #include "core/fs.hpp"
@@ -108,6 +109,13 @@ size_t write_plot_data(const std::string& out_dir, const std::vector<PlotData>& 
                          {"skipped", d.skipped}});
     }
     atomic_write_string((dir / "index.json").string(), ojson({{"plots", index}}).dump(1) + "\n");
+    // Plot data of plots the manifest no longer declares goes (the folder is the report's own).
+    std::set<std::string> current;
+    for (const auto& d : plots) current.insert(d.spec->file + ".csv");
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(dir, ec))
+        if (e.path().extension() == ".csv" && !current.count(e.path().filename().string()))
+            fs::remove(e.path(), ec);
     return plots.size();
 }
 

@@ -710,6 +710,17 @@ std::string write_tables(const std::string& out_dir, const std::vector<Table>& t
                 atomic_write_string(base.string() + ".tex", render_latex(t));
         }
     }
+    // The folder is the report's own: a table the manifest no longer declares (a renamed title,
+    // a removed table) would otherwise stay beside the current ones and be copied with them.
+    const fs::path dir = fs::path(out_dir) / "tables";
+    std::error_code ec;
+    if (fs::is_directory(dir, ec))
+        for (const auto& e : fs::directory_iterator(dir, ec)) {
+            const std::string ext = e.path().extension().string();
+            if ((ext == ".md" || ext == ".csv" || ext == ".tex") &&
+                !used.count(e.path().stem().string()))
+                fs::remove(e.path(), ec);
+        }
     return all;
 }
 

@@ -10,6 +10,7 @@
 #include "core/fs.hpp"
 #include "harness/collect.hpp"
 #include "harness/manifest.hpp"
+#include "harness/plots.hpp"
 #include "harness/tables.hpp"
 #include "test_util.hpp"
 
@@ -286,9 +287,39 @@ TEST_F(ReportTables, WiringWriteTablesFilesAndFormats) {
         EXPECT_NE(all.find(pcb::render_markdown(t)), std::string::npos);
     }
     EXPECT_TRUE(fs::exists(dir.file("tables/points_kept_at_0_01.csv")));
+    // A second report with fewer tables removes the tables it no longer has (a renamed title
+    // left the old files behind, and scripts/reproduce copied them); other files stay.
+    pcb::test::write_text(dir.file("tables/notes.txt"), "mine");
+    pcb::write_tables(dir.path, {tables[0]}, {"md", "csv", "tex"});
+    for (size_t i = 1; i < tables.size(); ++i)
+        for (const char* ext : {".md", ".csv", ".tex"})
+            EXPECT_FALSE(fs::exists(dir.file("tables/" + tables[i].file_stem + ext)))
+                << tables[i].file_stem << ext;
+    EXPECT_TRUE(fs::exists(dir.file("tables/" + tables[0].file_stem + ".md")));
+    EXPECT_TRUE(fs::exists(dir.file("tables/notes.txt")));
     TempDir other;
     EXPECT_THROW(pcb::write_tables(other.path, tables, {"xls"}), pcb::Error);
     EXPECT_FALSE(fs::exists(other.file("tables/chamfer_by_filter.md")));
+}
+
+TEST(ReportPlots, WritePlotDataRemovesPlotsNoLongerDeclared) {
+    TempDir dir;
+    pcb::PlotSpec a, b;
+    a.title = "A", a.file = "first", b.title = "B", b.file = "second";
+    std::vector<pcb::PlotData> plots(2);
+    plots[0].spec = &a, plots[1].spec = &b;
+    plots[0].points.push_back({"", "s", "1", 0.5, 0.0, 1});
+    EXPECT_EQ(pcb::write_plot_data(dir.path, plots), 2u);
+    ASSERT_TRUE(fs::exists(dir.file("plots/second.csv")));
+    pcb::test::write_text(dir.file("plots/notes.txt"), "mine");
+    plots.pop_back();
+    EXPECT_EQ(pcb::write_plot_data(dir.path, plots), 1u);
+    EXPECT_TRUE(fs::exists(dir.file("plots/first.csv")));
+    EXPECT_FALSE(fs::exists(dir.file("plots/second.csv")));
+    EXPECT_TRUE(fs::exists(dir.file("plots/notes.txt")));
+    const ojson index = ojson::parse(pcb::read_file(dir.file("plots/index.json")));
+    ASSERT_EQ(index["plots"].size(), 1u);
+    EXPECT_EQ(index["plots"][0]["file"], "first");
 }
 
 TEST(ReportRunsCsv, OneRowPerPlannedRunRoundTrips) {
