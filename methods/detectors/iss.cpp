@@ -10,7 +10,7 @@
 // point whose smallest eigenvalue rounds below zero (common on planes) leaves its ratios
 // uninitialised (new double[] is read unset), and its per-thread scratch makes results depend
 // on the thread count. The port skips such points (not salient) and is otherwise PCL's maths.
-// It runs in two passes over contiguous index ranges on ctx.threads threads (saliencies, then
+// It runs in two passes over chunks of 512 indices on ctx.threads threads (saliencies, then
 // non-max suppression on the final saliencies); every point's numbers come from its own
 // neighbour search and summation, so the output does not depend on the thread count. Boundary
 // removal (PCL's border_radius) is not offered (PCL's default, 0, disables it).
@@ -39,9 +39,12 @@ protected:
         const size_t n = input_->size();
         saliency.assign(n, 0.0);
         found.clear();
+        // Chunks of 512 points taken by the threads as they free up: neighbourhood sizes vary
+        // across a scan, so one contiguous range per thread left one thread idle.
+        constexpr size_t kChunk = 512;
         const int parts = threads_for(n, threads, 256);
         // Pass 1: every point's saliency, each from its own neighbourhood (no shared scratch).
-        parallel_ranges(n, parts, [&](size_t lo, size_t hi, size_t) {
+        parallel_chunks(n, parts, kChunk, [&](size_t lo, size_t hi, size_t) {
             for (size_t i = lo; i < hi; ++i) {
                 Eigen::Matrix3d cov;
                 getScatterMatrix(static_cast<int>(i), cov);
@@ -55,10 +58,10 @@ protected:
                 if (e2 / e1 < gamma_21_ && e3 / e2 < gamma_32_) saliency[i] = e3;
             }
         });
-        // Pass 2 reads the final saliencies; each range keeps its maxima, joined in range order
+        // Pass 2 reads the final saliencies; each chunk keeps its maxima, joined in chunk order
         // (ascending, as single-threaded).
-        std::vector<pcl::Indices> part_found(static_cast<size_t>(parts));
-        parallel_ranges(n, parts, [&](size_t lo, size_t hi, size_t part) {
+        std::vector<pcl::Indices> part_found((n + kChunk - 1) / kChunk);
+        parallel_chunks(n, parts, kChunk, [&](size_t lo, size_t hi, size_t part) {
             pcl::Indices nn;
             std::vector<float> sq_dist;
             for (size_t i = lo; i < hi; ++i) {
