@@ -135,9 +135,17 @@ TEST(RealCaptures, KinectFrameFiltersEqualTheirPclPeersAndGngRuns) {
 // bun4 into bun0's frame: normals re-estimated on both scans, every point a keypoint (a voxel
 // far below the 6 mm spacing), FPFH, our RANSAC, then ICP. The identity is 34 deg off.
 TEST(RealCaptures, BunnyScansRegisterToTheGroundTruthPose) {
-    test::TempDir dir;
+    // A fixed folder: the dataset's root enters the run id and so RANSAC's seed, and a folder
+    // per process made the numbers change from run to run (RRE 2.06 deg once in a fresh clone).
+    namespace fs = std::filesystem;
+    struct FixedDir {
+        std::string path = (fs::temp_directory_path() / "pcbench_test_bunny_scans").string();
+        std::string file(const std::string& name) const { return path + "/" + name; }
+    } dir;
+    fs::create_directories(dir.path);
     for (const char* f : {"bun0.pcd", "bun4.pcd"})
-        std::filesystem::copy_file(test::test_data(std::string("real/") + f), dir.file(f));
+        fs::copy_file(test::test_data(std::string("real/") + f), dir.file(f),
+                      fs::copy_options::overwrite_existing);
     std::istringstream gt(bytes_of(test::test_data("real/bunny_T_bun0_bun4.txt")));
     std::string row, rows;
     for (double v; gt >> v;) rows += " " + json(v).dump();
