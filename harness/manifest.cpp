@@ -523,6 +523,7 @@ Plan make_plan(const ojson& m, const std::string& file, const std::optional<Plan
             made[s].resize(entries[plan.stage_names[s]].size());
         for (const auto& de : entries["dataset"])
             for (const auto& d : make_datasets(de, combo, file)) {
+                labels.insert(d.label);
                 std::vector<StageConfig> stages;
                 // Odometer over the stages: the first stage's entries vary slowest.
                 std::vector<size_t> pos(plan.stage_names.size(), 0);
@@ -542,7 +543,6 @@ Plan make_plan(const ojson& m, const std::string& file, const std::optional<Plan
                             std::find(only.begin(), only.end(), d.label) == only.end())
                             applies = false;
                     }
-                    labels.insert(d.label);
                     check_chain(stages, file);
                     if (applies) add_run(plan, d, stages, file, seen, tag_axes);
                     size_t s = plan.stage_names.size();

@@ -53,8 +53,7 @@ def retrain_command(name, argv):
             skip = False
         elif a == "--pcbench":
             skip = True
-        elif not a.startswith("--pcbench=") and not (a.startswith("/") and
-                                                      a.endswith("/pcbench")):
+        elif not a.startswith("--pcbench="):
             kept.append(a)
     return " ".join(["scripts/train", name] + kept)
 

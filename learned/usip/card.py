@@ -8,7 +8,6 @@ import torch
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, ROOT)
-from learned.common import trainer  # noqa: E402
 from learned.usip.model import UsipDetector  # noqa: E402
 
 
@@ -16,6 +15,13 @@ def read_meta(path):
     extra = {"pcbench.json": ""}
     model = torch.jit.load(path, _extra_files=extra)
     return model, json.loads(extra["pcbench.json"])
+
+
+def stored_command(training):
+    """The retrain command of the metadata; models exported before the trainer dropped the
+    --pcbench value kept the binary's absolute path in it, which the card leaves out."""
+    words = training.get("command", "scripts/train usip").split()
+    return " ".join(w for w in words if not (w.startswith("/") and w.endswith("/pcbench")))
 
 
 def write_card(folder):
@@ -75,8 +81,8 @@ def write_card(folder):
         "second (rotation about z, translation U(−0.5, 0.5)³ m), jitter N(0, 0.04) clipped at "
         "0.12 m on points and nodes, N(0, 0.01) clipped at 0.05 on the features.",
         f"- Data hash (SHA-256 of the training clouds and features): `{t['data_hash']}`.",
-        f"- Regenerate: `{trainer.retrain_command('usip', t.get('command', 'scripts/train usip').split()[2:])}` (makes the data with the "
-        "harness, trains, exports this folder; resumable).",
+        f"- Regenerate: `{stored_command(t)}` (makes the data with the harness, trains, "
+        "exports this folder; resumable).",
         "",
         "## Training",
         f"- Loss L = L_c + λ (L_p(src) + L_p(dst)), probabilistic chamfer + point-to-point, "
