@@ -53,3 +53,30 @@ def nearest(a: torch.Tensor, b: torch.Tensor) -> Tuple[torch.Tensor, torch.Tenso
     that point's index ([B,N] each); sqrt only on the minima (+1e-12 against NaN gradients)."""
     d2, j = square_distance(a, b).min(dim=-1)
     return torch.sqrt(d2 + 1e-12), j
+
+
+def ball_query(query: torch.Tensor, ref: torch.Tensor, radius: float, n: int) -> torch.Tensor:
+    """PointNet++'s ball query: for each query [B,M,3], the first `n` indices of ref [B,N,3] in
+    index order with squared distance < radius^2 (strict), padded with the first hit; a query
+    with no hit gets index 0 throughout. [B,M,n] (n is capped at N)."""
+    b, m, _ = query.shape
+    nref = ref.shape[1]
+    n = min(n, nref)
+    d2 = square_distance(query, ref)
+    order = torch.arange(nref, device=ref.device).view(1, 1, nref).expand(b, m, nref)
+    key = torch.where(d2 < radius * radius, order, torch.full_like(order, nref))
+    first = torch.sort(key, dim=-1)[0][:, :, :n]
+    pad = first[:, :, :1].expand(b, m, n)
+    idx = torch.where(first == nref, pad, first)
+    return torch.where(idx == nref, torch.zeros_like(idx), idx)
+
+
+def interpolate3(xyz: torch.Tensor, ref: torch.Tensor, feat: torch.Tensor) -> torch.Tensor:
+    """PointNet++'s feature propagation: features feat [B,M,C] of ref [B,M,3] at xyz [B,N,3] by
+    inverse squared-distance weights (max(d^2, 1e-10)) over the 3 nearest ref points (fewer when
+    M < 3). [B,N,C]."""
+    k = min(3, ref.shape[1])
+    d2, idx = torch.topk(square_distance(xyz, ref), k, dim=-1, largest=False, sorted=True)
+    w = 1.0 / d2.clamp_min(1e-10)
+    w = w / w.sum(-1, keepdim=True)
+    return (gather_points(feat, idx) * w.unsqueeze(-1)).sum(2)

@@ -96,11 +96,12 @@ def repeatability(kp, sigma, r1, t1, k, eps):
     return (d < eps).float().mean().item()
 
 
-def plot(history, path, title="USIP detector training", ylabel="L_c + λ L_p"):
+def plot(history, path, title="USIP detector training", ylabel="L_c + λ L_p",
+         val_label="validation loss (held-out street)"):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    it = [h["iter"] for h in history["train"]]
+    it = [h.get("step", h["iter"]) for h in history["train"]]
     loss = [h["loss"] for h in history["train"]]
     w = 20
     smooth = [sum(loss[max(0, i - w + 1):i + 1]) / len(loss[max(0, i - w + 1):i + 1])
@@ -108,8 +109,9 @@ def plot(history, path, title="USIP detector training", ylabel="L_c + λ L_p"):
     fig, ax = plt.subplots(figsize=(7, 4))
     ax.plot(it, loss, color="0.8", lw=0.6, label="training loss (per iteration)")
     ax.plot(it, smooth, color="C0", label=f"training loss ({w}-iteration mean)")
-    ax.plot([h["iter"] for h in history["val"]], [h["loss"] for h in history["val"]], "o-",
-            color="C1", label="validation loss (held-out street)")
+    ax.plot([h.get("step", h["iter"]) for h in history["val"]],
+            [h["loss"] for h in history["val"]], "o-",
+            color="C1", label=val_label)
     ax.set_xlabel("iteration")
     ax.set_ylabel(ylabel)
     ax.set_title(title)
