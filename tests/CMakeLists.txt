@@ -24,4 +24,10 @@ if(SYSTEM_PYTHON3)
   add_test(NAME learned_usip_py COMMAND ${SYSTEM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/learned/test_usip.py
            $<TARGET_FILE:pcbench> ${CMAKE_SOURCE_DIR})
   set_tests_properties(learned_usip_py PROPERTIES TIMEOUT 600 ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
+  # The learned upsamplers' training code: primitives, losses against brute force (the EMD
+  # against an exact assignment), network sizes, the mesh split, tiny training runs.
+  add_test(NAME learned_upsampling_py COMMAND ${SYSTEM_PYTHON3}
+           ${CMAKE_CURRENT_SOURCE_DIR}/learned/test_upsampling.py $<TARGET_FILE:pcbench> ${CMAKE_SOURCE_DIR})
+  set_tests_properties(learned_upsampling_py PROPERTIES TIMEOUT 600
+                       ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
 endif()

@@ -14,7 +14,8 @@ from learned.upsampling.models import GENERATORS, GPUGANDiscriminator, PUGANDisc
 
 TITLES = {"pu_net": "PU-Net (Yu et al., CVPR 2018)",
           "pu_gan": "PU-GAN (Li et al., ICCV 2019)",
-          "gpu_gan": "GPU-GAN (papers/001, Appl. Sci. 2022)"}
+          "gpu_gan": "GPU-GAN (papers/001, Appl. Sci. 2022)",
+          "mpu": "MPU (3PU, Wang et al., CVPR 2019)"}
 NETWORK = {
     "pu_net": "PU-Net: four PointNet++ set abstractions (P, P/2, P/4, P/8 centroids, 32 samples "
               "per ball, MLPs 3-32-32-64, 67-64-64-128, 131-128-128-256, 259-256-256-512), the "
@@ -31,6 +32,12 @@ NETWORK = {
                "points with max over the 8 nearest, three densely connected graph convolutions "
                "(growth 64, kNN 8 in xyz, W_c f_p + W_n mean f_q, LeakyReLU 0.2), 320-64-1 per "
                "point, mean.",
+    "mpu": "MPU (3PU): two x2 levels with their own weights; each: Linear 3-24, four dense "
+           "edge-convolution blocks (feature kNN 32, growth 12, 3 layers; 24-channel prep layers; "
+           "widths 84, 144, 204, 264), level 2 adding 0.2 x the feature-and-distance-weighted "
+           "features of the 5 nearest level-1 points, two copies per point with the 1-D codes "
+           "±0.2, 265-128-128-64-3 offsets from the copied point; level 2 runs on level 1's "
+           "output renormalised. ReLU, no BN.",
 }
 
 
@@ -48,7 +55,7 @@ def write_card(folder, name):
     d, v = t["dataset"], t["validation"]
     p, r = pre["points"], meta["up_ratio"]
     g_params = parameter_count(GENERATORS[name](p, r))
-    d_params = {"pu_net": 0, "pu_gan": parameter_count(PUGANDiscriminator()),
+    d_params = {"pu_net": 0, "mpu": 0, "pu_gan": parameter_count(PUGANDiscriminator()),
                 "gpu_gan": parameter_count(GPUGANDiscriminator())}[name]
     vals = history["val"]
     first, last = vals[0], vals[-1]
@@ -64,6 +71,9 @@ def write_card(folder, name):
                   "repulsion (4 nearest, h 0.03, radius 0.07)",
         "pu_gan": "phase A: 100 · EMD + 10 · uniform (PU-GAN's code) + 1 · repulsion (h 0.001); "
                   "phase B adds 0.5 · LSGAN (PU-GAN's discriminator, lr 1e-4)",
+        "mpu": "50 · Chamfer (3PU's: both mean squared directions) + repulsion (h 0.001) per "
+               "curriculum stage: level 1 alone on the ×2 ground truth (weight 2), level 2's "
+               "weights alone, then all with 3PU's Chamfer threshold 2",
         "gpu_gan": "phase A as PU-GAN's; phase B: 100 · (CD + EMD) + 20 · uniform (the paper's "
                    "form) + 1 · LSGAN with ½ factors (GPU-GAN's discriminator, lr 1e-4)",
     }[name]

@@ -53,7 +53,7 @@ def _tokens(value, out):
 
 def used_meshes(pcbench, root=None):
     """The names (and any other comma-separated words) that the manifests under experiments/ and
-X
+    the registry's string defaults (`pcbench list --format md`) hold: a
     superset of the meshes any experiment evaluates on, which no training or validation mesh may
     be in."""
     root = root or os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))

@@ -57,6 +57,18 @@ def chamfer(pred, gt, radius=None):
     return cost.mean()
 
 
+def chamfer_3pu(pred, gt, threshold=None):
+    """3PU's Chamfer distance: mean squared distance gt -> pred plus pred -> gt (no 1/2, no
+    radius), with `threshold` the squared distances of each direction beyond threshold x their
+    mean count 0 (3PU's guard against gt/input mismatch); mean over the batch."""
+    d2 = square_distance(pred, gt)
+    fwd, bwd = d2.min(1)[0], d2.min(2)[0]  # gt -> pred, pred -> gt
+    if threshold is not None:
+        fwd = torch.where(fwd < fwd.mean(1, keepdim=True) * threshold, fwd, torch.zeros_like(fwd))
+        bwd = torch.where(bwd < bwd.mean(1, keepdim=True) * threshold, bwd, torch.zeros_like(bwd))
+    return (fwd.mean(1) + bwd.mean(1)).mean()
+
+
 def repulsion_pugan(pred, h=0.001, k=4):
     """PU-GAN's repulsion: mean over points and their k nearest other points of
     max(0, h - d^2). The original looks the neighbours up in a 20-sample ball of radius 0.07;

@@ -1,7 +1,8 @@
 """The learned upsamplers of papers/001's Table 1 in plain torch ops (TorchScript-scriptable),
 written for pcbench from docs/learned_brief.md §3-5 and §7 (no code copied): PU-Net (Yu et al.,
-CVPR 2018), the PU-GAN generator and discriminator (Li et al., ICCV 2019) and GPU-GAN's dense
-graph-convolution discriminator (papers/001; its sizes are our reconstruction, §5).
+CVPR 2018), the PU-GAN generator and discriminator (Li et al., ICCV 2019), GPU-GAN's dense
+graph-convolution discriminator (papers/001; its sizes are our reconstruction, §5) and MPU
+(3PU, Wang et al., CVPR 2019; layers from reading yifita/3PU, the brief gives only its outline).
 
 Sizes are the small ones that train on this project's 2-core CPU within the hour (the brief's
 §8): patches of P = 128 points, up ratio r = 4 (PU-GAN without its `more_up` x6-then-FPS step).
@@ -10,8 +11,9 @@ Conv1d on [B, C, N] here). No BatchNorm, as the originals; Xavier-uniform weight
 
 Contract pcbench-learned/1 (docs/learned.md): forward(patch[B,P,3]) -> [B,rP,3], both in the
 frame of a patch normalised to the unit sphere (centroid at the origin, farthest point at 1);
-the harness normalises, calls, de-normalises and merges. Output row c*P + n is the c-th point
-made from input point n. No randomness inside.
+the harness normalises, calls, de-normalises and merges (the order of the rP outputs is free:
+PU-Net and PU-GAN give row c P + n for the c-th point made from input point n, MPU 2n + c per
+step). No randomness inside.
 """
 import math
 from typing import List
@@ -308,7 +310,104 @@ class GPUGANDiscriminator(nn.Module):
         return self.head(f).mean(1).squeeze(-1)
 
 
-GENERATORS = {"pu_net": PUNet, "pu_gan": PUGANGenerator, "gpu_gan": PUGANGenerator}
+# ----------------------------------------------------------------------------------------------
+# MPU (3PU: Wang et al., CVPR 2019), read from yifita/3PU's dense_interlevelplus.py
+
+class DenseBlocks(nn.Module):
+    """3PU's feature extractor: Linear 3 -> 24 (no activation), four dense edge-convolution
+    blocks (feature kNN k, growth 12, 3 layers), each after the first behind a 24-channel prep
+    layer, each output concatenated with its input: 24 -> 84 -> 144 -> 204 -> 264 channels."""
+
+    def __init__(self, k: int = 32):
+        super().__init__()
+        self.layer0 = linear(3, 24)
+        self.first = DenseEdgeConv(24, growth=12, k=k)
+        self.prep = nn.ModuleList([Mlp([c, 24]) for c in (84, 144, 204)])
+        self.blocks = nn.ModuleList([DenseEdgeConv(24, growth=12, k=k) for _ in range(3)])
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        y = self.layer0(x)
+        out = torch.cat([self.first(y), y], -1)
+        for prep, block in zip(self.prep, self.blocks):
+            out = torch.cat([block(prep(out)), out], -1)
+        return out
+
+
+class MpuLevel(nn.Module):
+    """One x2 step of MPU: features of the (normalised) points, an optional inter-level skip
+    (0.2 x the lower level's features at the `fm_knn` nearest lower-level points, weighted by
+    exp(-d / (h / 2)) in feature and in coordinate space, h the mean nearest distance), two
+    copies of each point's features with the 1-D codes -0.2 and 0.2 (point-major: row 2n + c),
+    265 -> 128 -> 128 -> 64 -> 3 offsets added to the copied point."""
+    fm_knn: Final[int]
+
+    def __init__(self, k: int = 32, fm_knn: int = 5):
+        super().__init__()
+        self.fm_knn = fm_knn
+        self.features = DenseBlocks(k)
+        self.register_buffer("code", torch.tensor([[-0.2], [0.2]]))
+        self.up = Mlp([265, 128, 128])
+        self.head = Mlp([128, 64, 3], last_linear=True)
+
+    def forward(self, x: torch.Tensor, low_xyz: torch.Tensor, low_feat: torch.Tensor,
+                skip: bool):
+        f = self.features(x)
+        if skip:
+            k = min(self.fm_knn, low_xyz.shape[1])
+            idx = knn(x, low_xyz, k)
+            nf, nx = gather_points(low_feat, idx), gather_points(low_xyz, idx)
+            # the weights carry no gradient (3PU's stop_gradient)
+            df = ((f.detach().unsqueeze(2) - nf.detach()) ** 2).sum(-1)
+            ds = ((x.detach().unsqueeze(2) - nx.detach()) ** 2).sum(-1)
+            hf = df.min(2)[0].mean(1).view(-1, 1, 1).clamp_min(1e-12)
+            hs = ds.min(2)[0].mean(1).view(-1, 1, 1).clamp_min(1e-12)
+            w = torch.exp(-df / (hf / 2)) * torch.exp(-ds / (hs / 2))
+            w = w / (w + 1e-5).sum(2, keepdim=True)
+            f = f + 0.2 * (w.unsqueeze(-1) * nf).sum(2)
+        b, n, c = f.shape
+        copies = f.unsqueeze(2).expand(b, n, 2, c).reshape(b, 2 * n, c)
+        code = self.code.repeat(n, 1).unsqueeze(0).expand(b, -1, -1)
+        h = self.up(torch.cat([copies, code], -1))
+        base = x.unsqueeze(2).expand(b, n, 2, 3).reshape(b, 2 * n, 3)
+        return base + self.head(h), f
+
+
+class MPU(nn.Module):
+    """MPU, progressive x2 steps (two levels for r = 4), each with its own weights: level 1 on the
+    patch; level 2 on level 1's output renormalised (centroid, farthest point), with the skip
+    from level 1's features, its output mapped back. Point-major output order."""
+    patch_points: Final[int]
+    up_ratio: Final[int]
+
+    def __init__(self, patch_points: int = 128, up_ratio: int = 4, k: int = 32, fm_knn: int = 5):
+        super().__init__()
+        self.patch_points, self.up_ratio = patch_points, up_ratio
+        levels = int(round(math.log2(up_ratio)))
+        self.levels = nn.ModuleList([MpuLevel(k, fm_knn) for _ in range(levels)])
+
+    def forward_levels(self, patch: torch.Tensor, levels: int) -> torch.Tensor:
+        """The output of the first `levels` levels (training's curriculum uses 1, then all)."""
+        x = patch
+        low_xyz, low_feat = patch, patch
+        for i, level in enumerate(self.levels):
+            if i >= levels:
+                pass
+            elif i == 0:
+                x, low_feat = level(x, low_xyz, low_feat, False)
+                low_xyz = patch
+            else:
+                c = x.mean(1, keepdim=True)
+                r = ((x - c) ** 2).sum(2).max(1)[0].sqrt().view(-1, 1, 1).clamp_min(1e-12)
+                y, f = level((x - c) / r, (low_xyz - c) / r, low_feat, True)
+                low_xyz, low_feat = x, f
+                x = y * r + c
+        return x
+
+    def forward(self, patch: torch.Tensor) -> torch.Tensor:
+        return self.forward_levels(patch, len(self.levels))
+
+
+GENERATORS = {"pu_net": PUNet, "pu_gan": PUGANGenerator, "gpu_gan": PUGANGenerator, "mpu": MPU}
 
 
 def parameter_count(module: nn.Module) -> int:

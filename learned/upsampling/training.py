@@ -27,12 +27,13 @@ sys.path.insert(0, ROOT)
 import torch  # noqa: E402
 
 from learned.common import trainer  # noqa: E402
+from learned.common.prims import farthest_point_sample  # noqa: E402
 from learned.upsampling import data as updata  # noqa: E402
 from learned.upsampling import losses as L  # noqa: E402
 from learned.upsampling.models import GENERATORS, GPUGANDiscriminator, \
     PUGANDiscriminator  # noqa: E402
 
-TITLES = {"pu_net": "PU-Net", "pu_gan": "PU-GAN", "gpu_gan": "GPU-GAN"}
+TITLES = {"pu_net": "PU-Net", "pu_gan": "PU-GAN", "gpu_gan": "GPU-GAN", "mpu": "MPU"}
 
 
 class Pair:
@@ -57,6 +58,9 @@ def add_args(ap, name):
                          f"history.json (default models/{name})")
     ap.add_argument("--work", default=os.path.join(ROOT, "build", "train", name),
                     help=f"data cache, checkpoints and log (default build/train/{name})")
+    ap.add_argument("--data", default=os.path.join(ROOT, "build", "train", "upsampling_data"),
+                    help="cache of the training and validation patches, shared by the "
+                         "upsamplers (default build/train/upsampling_data)")
     ap.add_argument("--patch-points", type=int, default=128, help="input points per patch P")
     ap.add_argument("--ratio", type=int, default=4, help="up ratio r (output r P per patch)")
     ap.add_argument("--batch", type=int, default=16, help="patches per batch")
@@ -65,19 +69,20 @@ def add_args(ap, name):
     ap.add_argument("--patches", type=int, default=200, help="patches per ground truth")
     ap.add_argument("--val-patches", type=int, default=64,
                     help="validation patches (fixed inputs, held-out meshes)")
-    ap.add_argument("--lr", type=float, default=1e-3, help="Adam learning rate of G (constant)")
+    ap.add_argument("--lr", type=float, default=5e-4 if name == "mpu" else 1e-3,
+                    help="Adam learning rate of G (constant; default 1e-3, MPU 5e-4 as 3PU)")
     ap.add_argument("--weight-decay", type=float, default=1e-5,
                     help="L2 regulariser of G (Adam weight_decay; the originals' 1e-5)")
     ap.add_argument("--iters", type=int, default=100000,
                     help="iteration cap (the time caps stop first at the defaults)")
-    ap.add_argument("--minutes", type=float, default=60 if name == "pu_net" else 35,
-                    help="training time in minutes (GANs: of phase B; default 60 for pu_net, "
-                         "35 for the GANs)")
+    ap.add_argument("--minutes", type=float, default=35 if name in ("pu_gan", "gpu_gan") else 60,
+                    help="training time in minutes (GANs: of phase B; default 60, 35 for the "
+                         "GANs)")
     ap.add_argument("--val-every", type=int, default=50, help="validate every N iterations")
     ap.add_argument("--checkpoint-every", type=int, default=10, help="checkpoint interval")
     ap.add_argument("--seed", type=int, default=1, help="seed of init, batches, augmentation")
     ap.add_argument("--threads", type=int, default=1, help="torch intra-op threads")
-    if name != "pu_net":
+    if name in ("pu_gan", "gpu_gan"):
         ap.add_argument("--lr-d", type=float, default=1e-4, help="Adam learning rate of D")
         ap.add_argument("--pretrain-minutes", type=float, default=25,
                         help="phase A (shared by pu_gan and gpu_gan): G alone, minutes")
@@ -88,11 +93,10 @@ def add_args(ap, name):
 
 def load_data(args, log):
     t0 = time.time()
-    work = os.path.join(ROOT, "build", "train", "upsampling_data")
-    train = updata.load_or_build(os.path.join(work, "train.pt"), pcbench=args.pcbench,
+    train = updata.load_or_build(os.path.join(args.data, "train.pt"), pcbench=args.pcbench,
                                  meshes=updata.TRAIN_MESHES, samples=args.samples,
                                  patches=args.patches, log=log)
-    val = updata.load_or_build(os.path.join(work, "val.pt"), pcbench=args.pcbench,
+    val = updata.load_or_build(os.path.join(args.data, "val.pt"), pcbench=args.pcbench,
                                meshes=updata.VALIDATION_MESHES, samples=1, patches=40, log=log)
     return train, val, time.time() - t0
 
@@ -142,7 +146,7 @@ def run(ns, data, phase, model, opt, step, gen, log, start_history=None, offset=
         rows = torch.randint(n, (ns.batch,), generator=gen).tolist()
         batch = updata.make_batch(train["patches"], rows, ns.patch_points, ns.ratio, gen,
                                   augment=True)
-        terms = step(batch)
+        terms = step(batch, train_s)
         dt = time.time() - t0
         train_s += dt
         history["train"].append(dict(iter=it, step=offset + it, phase=phase, s=dt, **terms))
@@ -162,6 +166,7 @@ def run(ns, data, phase, model, opt, step, gen, log, start_history=None, offset=
 def settings(args, **over):
     """The options of one training phase: args without what does not define it."""
     ns = copy.copy(args)
+    del ns.data  # where the patches are cached (their content is keyed by the data options)
     for k, v in over.items():
         setattr(ns, k, v)
     return ns
@@ -173,7 +178,7 @@ def train_pu_net(args, data, log):
     opt = torch.optim.Adam(g.parameters(), lr=args.lr, weight_decay=args.weight_decay)
     gen = torch.Generator().manual_seed(args.seed)
 
-    def step(batch):
+    def step(batch, _trained_s):
         x, gt, radius = batch
         y = g(x)
         rec = L.emd(y, gt, radius)
@@ -188,6 +193,44 @@ def train_pu_net(args, data, log):
     return g, history, {"iters": it, "wall_s": s}
 
 
+def train_mpu(args, data, log):
+    """MPU's curriculum (3PU's main_curriculum_interleave.py, shortened to the time cap): the
+    first third of the time trains level 1 alone on the x2 ground truth (FPS of the r P ground
+    truth to 2P), weight 2; the second third level 2's weights alone on the x4 output; the last
+    third every weight, with 3PU's Chamfer threshold (distances beyond 2 x their mean count 0).
+    Loss: 50 x Chamfer (sum of both mean squared directions) + repulsion (h 0.001)."""
+    torch.manual_seed(args.seed)
+    g = GENERATORS["mpu"](args.patch_points, args.ratio)
+    opt = torch.optim.Adam(g.parameters(), lr=args.lr, betas=(0.9, 0.999),
+                           weight_decay=args.weight_decay)
+    gen = torch.Generator().manual_seed(args.seed)
+    first = list(g.levels[0].parameters())
+
+    def step(batch, trained_s):
+        x, gt, _ = batch
+        stage = min(3, 1 + int(3 * trained_s / max(1e-9, args.minutes * 60)))
+        if stage == 1:
+            y = g.forward_levels(x, 1)
+            half = gt.gather(1, farthest_point_sample(gt, gt.shape[1] // 2).unsqueeze(-1)
+                             .expand(-1, -1, 3))
+            cd, rep = L.chamfer_3pu(y, half), L.repulsion_pugan(y)
+            loss = 2 * (50 * cd + rep)
+        else:
+            y = g(x)
+            cd, rep = L.chamfer_3pu(y, gt, 2.0 if stage == 3 else None), L.repulsion_pugan(y)
+            loss = 50 * cd + rep
+        opt.zero_grad()
+        loss.backward()
+        if stage == 2:
+            for p in first:
+                p.grad = None
+        opt.step()
+        return {"loss": loss.item(), "cd": cd.item(), "rep": rep.item(), "stage": stage}
+
+    history, it, s = run(settings(args, phase="train"), data, "train", g, opt, step, gen, log)
+    return g, history, {"iters": it, "wall_s": s}
+
+
 def phase_a(args, data, log):
     """The shared PU-GAN generator pretraining (no D); returns (G, history, iterations, s)."""
     torch.manual_seed(args.seed)
@@ -195,7 +238,7 @@ def phase_a(args, data, log):
     opt = torch.optim.Adam(g.parameters(), lr=args.lr, weight_decay=args.weight_decay)
     gen = torch.Generator().manual_seed(args.seed)
 
-    def step(batch):
+    def step(batch, _trained_s):
         x, gt, radius = batch
         y = g(x)
         rec, uni, rep = L.emd(y, gt, radius), L.uniform_loss(y), L.repulsion_pugan(y)
@@ -221,7 +264,7 @@ def train_gan(args, name, data, log):
     gen = torch.Generator().manual_seed(args.seed + 1)
     half = name == "gpu_gan"
 
-    def step(batch):
+    def step(batch, _trained_s):
         x, gt, radius = batch
         y = g(x)
         ld = L.lsgan_d(d(gt), d(y.detach()), half)
@@ -252,6 +295,16 @@ def train_gan(args, name, data, log):
 
 
 DEVIATIONS = {
+    "mpu": [
+        "two x2 levels on a patch of P = 128 points (3PU: up to x16, 312-point receptive field, "
+        "patches of its own data); layers read from yifita/3PU: growth 12, 3 dense layers, kNN "
+        "32, inter-level skip of 0.2 x the feature of 5 nearest lower-level points; no BN",
+        "curriculum shortened to the time cap: thirds of level 1 alone (x2 ground truth = FPS "
+        "of the x4 one), level 2 alone, both with the Chamfer threshold 2 (3PU: 15k updates per "
+        "stage and blending)",
+        "loss 50 x CD + repulsion (h 0.001, 4 nearest), Adam lr 5e-4 constant, batch 16 (3PU: "
+        "28, 160 epochs)",
+        "CGAL catalogue meshes for training (not 3PU's Sketchfab set)"],
     "pu_net": [
         "patch of P = 128 input points, r = 4 (the paper: 1024 points); ball radii scaled by "
         "sqrt(1024 / P) to keep the points per ball",
@@ -300,7 +353,7 @@ def export(g, name, args, history, run_info, train, val, data_s, log):
                 "data_s": round(data_s, 1), "commit": args.commit, "command": args.command,
                 "threads": args.threads}
     training.update(run_info)
-    if name != "pu_net":
+    if name in ("pu_gan", "gpu_gan"):
         training["lr_d"] = args.lr_d
     training["patches_per_s"] = round(
         (run_info["iters"] + run_info.get("phase_a_iters", 0)) * args.batch /
@@ -347,6 +400,8 @@ def main(name):
     data = (train, validation_batches(val, args))
     if name == "pu_net":
         g, history, info = train_pu_net(args, data, log)
+    elif name == "mpu":
+        g, history, info = train_mpu(args, data, log)
     else:
         g, history, info = train_gan(args, name, data, log)
     export(g, name, args, history, info, train, val, data_s, log)

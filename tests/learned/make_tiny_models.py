@@ -44,6 +44,35 @@ def meta(kind, name, **extra):
     return m
 
 
+def up_meta(name, **extra):
+    m = {"contract": "pcbench-learned/1", "kind": "upsampler", "name": name,
+         "torch_version": torch.__version__, "inputs": ["patch"], "outputs": ["points"],
+         "features": [], "frame": "unit_sphere_patch", "units": "patch_radius", "up_ratio": 2,
+         "preprocess": {"points": 32, "seeds_ratio": 3}}
+    m.update(extra)
+    return m
+
+
+class UpHalf(nn.Module):
+    """r = 2: each patch point, then the point halfway between it and the patch centre (the
+    origin of the normalised patch): row c P + n = (1 - c / 2) patch[n]."""
+
+    def forward(self, patch: Tensor) -> Tensor:
+        return torch.cat([patch, 0.5 * patch], dim=1)
+
+
+class UpSame(nn.Module):
+    """Returns the patch itself: [B,P,3], not the [B,2P,3] its metadata promises."""
+
+    def forward(self, patch: Tensor) -> Tensor:
+        return patch
+
+
+class UpNan(nn.Module):
+    def forward(self, patch: Tensor) -> Tensor:
+        return torch.cat([patch, torch.full_like(patch, float("nan"))], dim=1)
+
+
 class Shift(nn.Module):
     """kp = nodes + 0.1, sigma = 1 + nodes.x."""
 
@@ -157,6 +186,14 @@ def main():
     save(DescribeKnown(), p("desc_bad_dim"), meta("descriptor", "x", dim=6))
     save(DescribeNan(), p("desc_nan"), meta("descriptor", "x"))
     save(DescribeKnown(), p("desc_as_detector"), meta("detector", "x"))
+    save(UpHalf(), p("up_half"), up_meta("tiny_half"))
+    save(UpSame(), p("up_bad_shape"), up_meta("x"))
+    save(UpNan(), p("up_nan"), up_meta("x"))
+    save(UpHalf(), p("up_bad_features"), up_meta("x", features=["nx"]))
+    save(UpHalf(), p("up_bad_frame"), up_meta("x", frame="sensor"))
+    no_ratio = up_meta("x")
+    del no_ratio["up_ratio"]
+    save(UpHalf(), p("up_no_ratio"), no_ratio)
     with open(p("det_shift"), "rb") as f:
         whole = f.read()
     with open(p("corrupt_truncated"), "wb") as f:
