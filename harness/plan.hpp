@@ -87,6 +87,7 @@ struct ClaimSpec {
     std::string check;               // below | above | lowest | highest | within
     CellSelector a, b;               // b: below/above against other cells (its keys replace a's)
     std::optional<double> than;      // below/above against a number
+    double factor = 1.0;             // below/above with b: against factor x the other cell
     std::string among = "row";       // lowest/highest: the dimension compared over
     std::optional<size_t> at_least;  // cells that must pass (default: all with data)
     double tolerance = 0;            // within

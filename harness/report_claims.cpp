@@ -193,8 +193,8 @@ std::vector<ClaimResult> evaluate_claims(const Plan& plan, const std::vector<Tab
                                                            : spec.b.split;
                     k.has_data = ours && std::isfinite(k.other);  // no partner: no data
                 }
-                k.passed =
-                    k.has_data && (spec.check == "below" ? k.ours < k.other : k.ours > k.other);
+                const double other = spec.than ? k.other : spec.factor * k.other;
+                k.passed = k.has_data && (spec.check == "below" ? k.ours < other : k.ours > other);
             } else if (spec.check == "lowest" || spec.check == "highest") {
                 bool others = false;
                 double best = spec.check == "lowest" ? INFINITY : -INFINITY;
@@ -294,8 +294,9 @@ std::string check_text(const ClaimSpec& spec, const ClaimCheck& k) {
           << num(k.other, spec.than ? nullptr : k.value) << ")";
         return s.str();
     }
-    s << num(k.ours, k.value) << " " << relation(spec) << " "
-      << num(k.other, spec.than ? nullptr : k.value);
+    s << num(k.ours, k.value) << " " << relation(spec) << " ";
+    if (!spec.than && spec.factor != 1.0) s << num(spec.factor) << " × ";
+    s << num(k.other, spec.than ? nullptr : k.value);
     if (spec.check == "lowest" || spec.check == "highest")
         s << " (best other: " << k.other_name << ")";
     else if (spec.check == "within")

@@ -417,8 +417,8 @@ CellSelector read_selector(const ojson& t, const std::string& key, const std::st
 ClaimSpec read_claim(const Plan& plan, const ojson& t, const std::string& file,
                      const std::string& p) {
     check_keys(t,
-               {"id", "claim", "source", "table", "check", "a", "b", "than", "among", "at_least",
-                "tolerance", "relative"},
+               {"id", "claim", "source", "table", "check", "a", "b", "than", "factor", "among",
+                "at_least", "tolerance", "relative"},
                file, p);
     ClaimSpec c;
     c.pointer = p;
@@ -450,6 +450,12 @@ ClaimSpec read_claim(const Plan& plan, const ojson& t, const std::string& file,
         fail(file, p + (t.contains("b") ? "/b" : "/than"), "only \"below\" and \"above\" take it");
     if (pairwise && t.contains("b") && c.b.any())
         fail(file, p + "/b", "names no cell key; e.g. {\"row\": \"Raw\"}");
+    if (t.contains("factor")) {
+        if (!pairwise || !t.contains("b"))
+            fail(file, p + "/factor", "only \"below\" and \"above\" with \"b\" take it");
+        c.factor = get_number(t, "factor", file, p, 1);
+        if (!(c.factor > 0)) fail(file, p + "/factor", "expected a number > 0");
+    }
     c.among = get_string(t, "among", file, p, false, "row");
     if (c.among != "row" && c.among != "col" && c.among != "block" && c.among != "value")
         fail(file, p + "/among", "expected \"row\", \"col\", \"block\" or \"value\"");

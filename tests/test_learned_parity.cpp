@@ -2,7 +2,8 @@
 // preprocessing of a cloud) through pcbench's runtime and through torch in Python
 // (tests/learned/parity.py) give outputs within 1e-5. Runs on the tiny models of
 // tests/learned/make_tiny_models.py and on every committed model, each on 16384 points of a
-// real capture (tests/data/real/kinect_frame0.pcd, a Kinect frame in metres).
+// real capture (tests/data/real/kinect_frame0.pcd, a Kinect frame in metres), the upsamplers on
+// normalised patches of it.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -14,6 +15,7 @@
 
 #include "core/fs.hpp"
 #include "core/io.hpp"
+#include "core/knn.hpp"
 #include "core/params.hpp"
 #include "core/random.hpp"
 #include "learned_models.hpp"
@@ -118,6 +120,36 @@ void check_parity(const std::string& model, learned::ModelKind kind,
     }
 }
 
+// Runs upsampler `model` on 4 patches of `cloud` (the model's P nearest points of 4 random
+// points, each normalised to the unit sphere as the adapter does) in C++ and in Python.
+void check_upsampler_parity(const std::string& model, const std::vector<Vec3f>& cloud) {
+    SCOPED_TRACE(model);
+    const auto net = learned::load_model(model, learned::ModelKind::upsampler, "parity");
+    const auto p = size_t(net->meta().preprocess.points);
+    const KdTree tree(cloud);
+    std::mt19937_64 rng(8);
+    std::vector<float> flat;
+    for (int b = 0; b < 4; ++b) {
+        const std::vector<size_t> near = tree.knn(cloud[uniform_index(rng, cloud.size())], p);
+        Vec3d c = Vec3d::Zero();
+        for (const size_t i : near) c += cloud[i].cast<double>() / double(p);
+        double far = 0.0;
+        for (const size_t i : near) far = std::max(far, (cloud[i].cast<double>() - c).norm());
+        for (const size_t i : near)
+            for (int d = 0; d < 3; ++d) flat.push_back(float((cloud[i][d] - c[d]) / far));
+    }
+    test::TempDir dir;
+    write_floats(dir.file("patch.bin"), flat);
+    test::write_text(dir.file("shapes.json"),
+                     json::array({json::array({"patch", {4, int64_t(p), 3}})}).dump());
+    const test::CommandResult r = test::run_command(
+        {"/usr/bin/python3", std::string(PCB_SOURCE_DIR) + "/tests/learned/parity.py", net->path(),
+         dir.path});
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_LT(max_abs_diff(net->upsample(flat, 4, int64_t(p)), read_floats(dir.file("out0.bin"))),
+              1e-5f);
+}
+
 TEST(LearnedParity, RuntimeAndPythonAgreeToOneE5) {
     const std::vector<Vec3f> street = planes(20000, 4);
     check_parity(test::tiny_model("det_wide"), learned::ModelKind::detector, street, 8192);
@@ -136,6 +168,11 @@ TEST(LearnedParity, RuntimeAndPythonAgreeToOneE5) {
         const fs::path p = fs::path(repository_root()) / "models" / file;
         ASSERT_TRUE(fs::exists(p)) << p << " is a committed model";
         check_parity(p.string(), kind, real, 16384);
+    }
+    for (const char* file : {"pu_net/pu_net.pt", "pu_gan/pu_gan.pt", "gpu_gan/gpu_gan.pt"}) {
+        const fs::path p = fs::path(repository_root()) / "models" / file;
+        ASSERT_TRUE(fs::exists(p)) << p << " is a committed model";
+        check_upsampler_parity(p.string(), real);
     }
 }
 

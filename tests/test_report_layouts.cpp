@@ -66,7 +66,10 @@ const char* kManifest = R"JSON({
     {"id": "other_value", "claim": "identity HD below its CD", "table": "groups", "check": "below",
      "a": {"row": "identity", "value": "HD"}, "b": {"value": "CD"}},
     {"id": "partner_failed", "claim": "random 0.5 below random 0.25", "table": "blocks",
-     "check": "below", "a": {"row": "random 0.25", "value": "CD"}, "b": {"row": "random 0.5"}}
+     "check": "below", "a": {"row": "random 0.25", "value": "CD"}, "b": {"row": "random 0.5"}},
+    {"id": "factor", "claim": "random 3 times raw", "table": "blocks", "check": "above",
+     "a": {"row": "random 0.25", "value": "CD"}, "b": {"row": "raw", "block": "none"},
+     "factor": 3}
   ]
 })JSON";
 
@@ -204,7 +207,7 @@ TEST_F(Layouts, TagsAreAxesButNotPartOfTheRunId) {
 
 TEST_F(Layouts, ClaimsVerdictsAndNumbers) {
     const auto res = pcb::evaluate_claims(plan, tables);
-    ASSERT_EQ(res.size(), 10u);
+    ASSERT_EQ(res.size(), 11u);
     auto verdict = [&](size_t i) {
         return res[i].verdict + " " + std::to_string(res[i].passed) + "/" +
                std::to_string(res[i].evaluated) + " need " + std::to_string(res[i].needed) +
@@ -230,6 +233,8 @@ TEST_F(Layouts, ClaimsVerdictsAndNumbers) {
     EXPECT_EQ(verdict(8), "holds 1/1 need 1 nodata 0");
     // random 0.25 vs random 0.5: 4 vs 2 at 0.0; at 0.01 the partner's run failed: no data.
     EXPECT_EQ(verdict(9), "does not hold 0/1 need 1 nodata 1");
+    // factor 3: 4 > 3 x 1 at 0.0, but not 6 > 3 x 3 at 0.01.
+    EXPECT_EQ(verdict(10), "does not hold 1/2 need 2 nodata 0");
     const std::string md = pcb::render_claims_markdown(res);
     EXPECT_NE(md.find("- **holds** — random above raw (Sec. 4): 2 of 2 cells (needs all); table "
                       "`blocks`\n  - random, random 0.25, 0.0, CD: 4 > 1 (raw) ✓\n"),
@@ -243,6 +248,8 @@ TEST_F(Layouts, ClaimsVerdictsAndNumbers) {
               std::string::npos)
         << md;
     EXPECT_NE(md.find("  - identity, CD: 2.00 < 3 ✓\n"), std::string::npos) << md;  // decimals 2
+    EXPECT_NE(md.find("  - random, random 0.25, 0.0, CD: 4 > 3 × 1 (raw) ✓\n"), std::string::npos)
+        << md;
     const std::string html = pcb::render_claims_html(res);
     EXPECT_NE(html.find("data-claim=\"nodata\" data-verdict=\"no data\""), std::string::npos);
     EXPECT_NE(html.find("data-claim=\"lowest\" data-verdict=\"holds\""), std::string::npos);
@@ -264,6 +271,8 @@ void expect_fails_at(const std::string& pointer_path, const ojson& value, const 
 }
 
 TEST(LayoutSpecs, BadSpecsNameTheirPointer) {
+    expect_fails_at("/claims/10/factor", 0, "/claims/10/factor", "expected a number > 0");
+    expect_fails_at("/claims/2/factor", 2, "/claims/2/factor", "only \"below\" and \"above\"");
     expect_fails_at("/tables/0/values/0/value", "psnr", "/tables/0/values/0/value", "psnr");
     expect_fails_at("/tables/0/values/0/cell", "{mode}", "/tables/0/values/0/cell", "{mode}");
     expect_fails_at("/tables/0/values/0/cell", "{mean", "/tables/0/values/0/cell", "unclosed");

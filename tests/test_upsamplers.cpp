@@ -1,4 +1,5 @@
-// Upsamplers: mls_upsample_pcl (its three methods) and ear_cgal on points of the unit sphere —
+// Upsamplers: mls_upsample_pcl (its three methods), ear_cgal and the learned ones on points of
+// the unit sphere —
 // the output stays on the sphere (radial deviation below stated bounds), reaches exactly
 // ratio * N points, covers the sphere better than the input (one-sided NN distance from a dense
 // reference), keeps the input's fields with normals turned outwards, and is repeatable. The
@@ -102,6 +103,34 @@ TEST(Upsamplers, StayOnTheSphereWithTheExactCountAndCoverIt) {
         EXPECT_LT(worst, c.max_dev);
         EXPECT_LT(gap, 0.8 * input_gap) << "the output should fill the input's gaps";
         EXPECT_FALSE(out.has_normals());  // the input had none: the output neither
+    }
+}
+
+// The learned upsamplers with their committed models (models/pu_net, pu_gan, gpu_gan; none trained
+// on a sphere) on the same input, held to EAR's bounds (the loosest classical ones above) and the
+// same coverage rule; their output is the same at 1 and 2 threads. Measured: printed.
+TEST(Upsamplers, LearnedOnesStayOnTheSphereWithinTheClassicalBounds) {
+    const Cloud in = sphere(2048, 3);
+    const double input_gap = coverage_gap(in);
+    for (const char* name : {"pu_net", "pu_gan", "gpu_gan"}) {
+        SCOPED_TRACE(name);
+        Context ctx{11, 2}, one{11, 1};
+        const Cloud out = run(name, json::object(), in, ctx);
+        ASSERT_EQ(out.size(), 8192u);
+        EXPECT_EQ(ctx.counts.at("points_short"), 0.0);
+        double sum = 0.0, worst = 0.0;
+        for (const auto& p : out.points) {
+            const double dev = std::abs(p.cast<double>().norm() - 1.0);
+            sum += dev, worst = std::max(worst, dev);
+        }
+        const double mean = sum / static_cast<double>(out.size());
+        const double gap = coverage_gap(out);
+        std::printf("%-8s mean dev %.2e  max dev %.2e  gap %.4f (input %.4f)\n", name, mean, worst,
+                    gap, input_gap);
+        EXPECT_LT(mean, 1e-2);
+        EXPECT_LT(worst, 5e-2);
+        EXPECT_LT(gap, 0.8 * input_gap) << "the output should fill the input's gaps";
+        EXPECT_EQ(run(name, json::object(), in, one).points, out.points);
     }
 }
 

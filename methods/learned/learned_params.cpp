@@ -1,5 +1,7 @@
 #include "methods/learned/learned_params.hpp"
 
+#include "methods/upsamplers/upsample_util.hpp"
+
 namespace pcb::learned {
 namespace {
 
@@ -50,6 +52,23 @@ std::vector<ParamSpec> detector_params(const char* default_model) {
 
 std::vector<ParamSpec> descriptor_params(const char* default_model) {
     return {model_param(default_model), points_param(), normal_radius_param()};
+}
+
+std::vector<ParamSpec> upsampler_params(const char* default_model) {
+    return {model_param(default_model), ratio_param(),
+            param("patch_points", 0, at_least(0),
+                  "P: points per patch, the P nearest points of each seed (a cloud with fewer "
+                  "is one patch, its points repeated in order up to P); 0 = the model's "
+                  "preprocess.points",
+                  "points"),
+            param("seeds_ratio", 0.0, at_least(0.0),
+                  "patches per P points: floor(N / P x seeds_ratio) FPS seeds (at least 1) for a "
+                  "cloud of N points (PU-GAN's patch_num_ratio); 0 = the model's "
+                  "preprocess.seeds_ratio"),
+            param("batch", 16, in_range(1, 4096),
+                  "patches per model call (the same batch gives the same bits; it enters the run "
+                  "id)",
+                  "patches")};
 }
 
 }  // namespace pcb::learned

@@ -15,4 +15,7 @@ std::vector<ParamSpec> detector_params(const char* default_model);
 /// model, points, normal_radius_m.
 std::vector<ParamSpec> descriptor_params(const char* default_model);
 
+/// model, ratio, patch_points, seeds_ratio, batch.
+std::vector<ParamSpec> upsampler_params(const char* default_model);
+
 }  // namespace pcb::learned

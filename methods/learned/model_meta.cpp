@@ -104,6 +104,7 @@ Preprocess preprocess_of(const Fields& top, ModelKind kind, bool has_features) {
         p.nodes = f.positive_int("nodes");
         p.node_subset = f.real_in("node_subset", 0.0, 1.0);
     }
+    if (kind == ModelKind::upsampler) p.seeds_ratio = f.real_in("seeds_ratio", 0.0, 1e6);
     if (has_features || v.contains("normal_radius_m"))
         p.normal_radius_m = f.real_in("normal_radius_m", 0.0, 1e30);
     return p;
@@ -133,12 +134,16 @@ ModelMeta parse_meta(const std::string& text, const std::string& file, ModelKind
     f.arity("inputs", upsampler ? 1 : 3);
     f.arity("outputs", expected == ModelKind::detector ? 2 : 1);
     m.features = features_of(f);
-    m.frame = upsampler ? f.str("frame") : f.str_in("frame", {"sensor"});
+    if (upsampler && !m.features.empty())
+        f.fail("features", "is " + j.at("features").dump() +
+                               ", expected [] (upsamplers take coordinates only)");
+    m.frame = f.str_in("frame", {upsampler ? "unit_sphere_patch" : "sensor"});
     m.units = upsampler ? f.str("units") : f.str_in("units", {"m"});
+    if (upsampler) m.up_ratio = f.positive_int("up_ratio");
     if (expected == ModelKind::detector)
         m.ascending = f.str_in("score_order", {"ascending", "descending"}) == "ascending";
     if (expected == ModelKind::descriptor) m.dim = f.positive_int("dim");
-    if (!upsampler) m.preprocess = preprocess_of(f, expected, !m.features.empty());
+    m.preprocess = preprocess_of(f, expected, !m.features.empty());
     return m;
 }
 

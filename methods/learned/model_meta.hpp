@@ -24,6 +24,7 @@ struct Preprocess {
     int64_t nodes = 0;             // M: FPS nodes (detectors, > 0)
     double node_subset = 0.0;      // fraction of N the nodes are picked from (detectors, (0, 1])
     double normal_radius_m = 0.0;  // radius of the normals, m (> 0 when `features` is not empty)
+    double seeds_ratio = 0.0;      // upsamplers: patches per P input points (> 0)
 };
 
 /// The checked metadata.
@@ -31,9 +32,11 @@ struct ModelMeta {
     ModelKind kind = ModelKind::detector;
     std::string name;                   // the model's own name (free text)
     std::vector<std::string> features;  // per-point features, each one of known_features()
-    std::string frame, units;           // "sensor" and "m" for detectors and descriptors
-    bool ascending = true;  // detectors: score_order "ascending" (sigma, lower = better)
-    int64_t dim = 0;        // descriptors: D (> 0)
+    std::string frame, units;  // "sensor" and "m" for detectors and descriptors; upsamplers:
+                               // frame "unit_sphere_patch", units free text
+    bool ascending = true;     // detectors: score_order "ascending" (sigma, lower = better)
+    int64_t dim = 0;           // descriptors: D (> 0)
+    int64_t up_ratio = 0;      // upsamplers: r, output points per patch point (> 0)
     Preprocess preprocess;
 };
 

@@ -203,6 +203,20 @@ std::vector<float> Model::describe(const std::vector<float>& xyz, const std::vec
     return desc;
 }
 
+std::vector<float> Model::upsample(const std::vector<float>& patches, int64_t batch,
+                                   int64_t points) const {
+    const std::string& file = impl_->path;
+    if (static_cast<int64_t>(patches.size()) != batch * points * 3)
+        throw Error(file + ": input 'patch' has " + std::to_string(patches.size()) +
+                    " values, expected " + std::to_string(batch * points * 3));
+    const torch_module::Result out =
+        call_forward(*impl_, {{true, "Float", {batch, points, 3}, patches}});
+    if (out.tuple)
+        throw Error(file + ": forward returned a tuple of " + std::to_string(out.outputs.size()) +
+                    ", expected the tensor points[B,rP,3]");
+    return output_values(out.outputs[0], {batch, impl_->meta.up_ratio * points, 3}, file, "points");
+}
+
 std::shared_ptr<const Model> load_model(const std::string& model, ModelKind expected,
                                         const std::string& method) {
     if (model.empty()) throw Error(method + ": set `model` (a TorchScript file, docs/learned.md)");

@@ -47,6 +47,10 @@ public:
     /// K x D floats; every row must be finite and of unit length (to 1e-3).
     std::vector<float> describe(const std::vector<float>& xyz, const std::vector<float>& feat,
                                 const std::vector<float>& kp) const;
+    /// forward(patch[B,P,3]) -> [B,rP,3] (r = meta().up_ratio): `patches` holds B x P x 3
+    /// floats, row-major; returns B x rP x 3.
+    std::vector<float> upsample(const std::vector<float>& patches, int64_t batch,
+                                int64_t points) const;
 
 private:
     std::shared_ptr<Impl> impl_;
