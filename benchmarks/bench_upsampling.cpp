@@ -3,7 +3,9 @@
 // the unit sphere, uniform surface samples, the PU-GAN input size) for every upsampler with its
 // automatic sizes, and a 700k-point noisy blade scan (papers/001's filtered blade size; Gaussian
 // noise 0.001 of the unit-sphere radius) with mls_upsample_pcl sample_local_plane, the fastest
-// of them. Counters: points_made (before FPS) and out_points (= 4 N). Needs libcgal-demo.
+// of them, and GPU-GAN (the learned upsamplers: pu_net, mpu, pu_gan, gpu_gan with their committed
+// models, at 1 and 2 threads: the models run on one thread, the threads share the rest; wall
+// time). Counters: points_made (before FPS), out_points (= 4 N), patches. Needs libcgal-demo.
 #include <benchmark/benchmark.h>
 
 #include <map>
@@ -39,6 +41,7 @@ void upsample(benchmark::State& state, const char* name, const json& params, siz
         last = ctx;
     }
     state.counters["points_made"] = last.counts["points_made"];
+    if (last.counts.count("patches")) state.counters["patches"] = last.counts["patches"];
     state.counters["out_points"] = static_cast<double>(out);
 }
 
@@ -58,10 +61,39 @@ void BM_ear_cgal(benchmark::State& s) {
     upsample(s, "ear_cgal", json::object(), size_t(s.range(0)), int(s.range(1)));
 }
 
-BENCHMARK(BM_mls_plane)->Args({2048, 1})->Unit(benchmark::kMillisecond);
+void BM_learned(benchmark::State& s, const char* name) {
+    upsample(s, name, json::object(), size_t(s.range(0)), int(s.range(1)));
+}
+
+BENCHMARK(BM_mls_plane)->Args({2048, 1})->Args({2048, 2})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_mls_density)->Args({2048, 1})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_mls_dilation)->Args({2048, 1})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ear_cgal)->Args({2048, 1})->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_learned, pu_net, "pu_net")
+    ->Args({2048, 1})
+    ->Args({2048, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK_CAPTURE(BM_learned, mpu, "mpu")
+    ->Args({2048, 1})
+    ->Args({2048, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK_CAPTURE(BM_learned, pu_gan, "pu_gan")
+    ->Args({2048, 1})
+    ->Args({2048, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK_CAPTURE(BM_learned, gpu_gan, "gpu_gan")
+    ->Args({2048, 1})
+    ->Args({2048, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK_CAPTURE(BM_learned, gpu_gan_700k, "gpu_gan")
+    ->Args({700000, 2})
+    ->Iterations(1)
+    ->Unit(benchmark::kSecond)
+    ->UseRealTime();
 BENCHMARK(BM_mls_plane)
     ->Args({700000, 1})
     ->Args({700000, 2})

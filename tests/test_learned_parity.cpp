@@ -169,7 +169,8 @@ TEST(LearnedParity, RuntimeAndPythonAgreeToOneE5) {
         ASSERT_TRUE(fs::exists(p)) << p << " is a committed model";
         check_parity(p.string(), kind, real, 16384);
     }
-    for (const char* file : {"pu_net/pu_net.pt", "pu_gan/pu_gan.pt", "gpu_gan/gpu_gan.pt"}) {
+    for (const char* file :
+         {"pu_net/pu_net.pt", "mpu/mpu.pt", "pu_gan/pu_gan.pt", "gpu_gan/gpu_gan.pt"}) {
         const fs::path p = fs::path(repository_root()) / "models" / file;
         ASSERT_TRUE(fs::exists(p)) << p << " is a committed model";
         check_upsampler_parity(p.string(), real);

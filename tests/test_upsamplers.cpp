@@ -106,13 +106,13 @@ TEST(Upsamplers, StayOnTheSphereWithTheExactCountAndCoverIt) {
     }
 }
 
-// The learned upsamplers with their committed models (models/pu_net, pu_gan, gpu_gan; none trained
-// on a sphere) on the same input, held to EAR's bounds (the loosest classical ones above) and the
-// same coverage rule; their output is the same at 1 and 2 threads. Measured: printed.
+// The learned upsamplers with their committed models (models/pu_net, mpu, pu_gan, gpu_gan; none
+// trained on a sphere) on the same input, held to EAR's bounds (the loosest classical ones above)
+// and the same coverage rule; their output is the same at 1 and 2 threads. Measured: printed.
 TEST(Upsamplers, LearnedOnesStayOnTheSphereWithinTheClassicalBounds) {
     const Cloud in = sphere(2048, 3);
     const double input_gap = coverage_gap(in);
-    for (const char* name : {"pu_net", "pu_gan", "gpu_gan"}) {
+    for (const char* name : {"pu_net", "mpu", "pu_gan", "gpu_gan"}) {
         SCOPED_TRACE(name);
         Context ctx{11, 2}, one{11, 1};
         const Cloud out = run(name, json::object(), in, ctx);

@@ -17,7 +17,7 @@
 //      from what the passes made.
 // Model calls run on one thread (torchscript_runtime.hpp), the rest is sequential: the same seed
 // gives the same points at any thread count. The output has coordinates only.
-// `pu_net`, `pu_gan` and `gpu_gan` are this adapter with the committed models as defaults.
+// `pu_net`, `mpu`, `pu_gan` and `gpu_gan` are this adapter with the committed models as defaults.
 #include <algorithm>
 #include <cmath>
 
@@ -153,6 +153,9 @@ struct PuGan final : LearnedUpsampler {
 struct GpuGan final : LearnedUpsampler {
     explicit GpuGan(const Params& p) : LearnedUpsampler("gpu_gan", p) {}
 };
+struct Mpu final : LearnedUpsampler {
+    explicit Mpu(const Params& p) : LearnedUpsampler("mpu", p) {}
+};
 
 PCB_REGISTER_UPSAMPLER("torchscript_upsampler", TorchscriptUpsampler, 1,
                        "a learned patch upsampler exported to TorchScript (contract "
@@ -172,6 +175,11 @@ PCB_REGISTER_UPSAMPLER("gpu_gan", GpuGan, 1,
                        "reconstruction of its graph-convolution discriminator (models/gpu_gan/): "
                        "torchscript_upsampler with its generator",
                        learned::upsampler_params("gpu_gan/gpu_gan.pt"));
+PCB_REGISTER_UPSAMPLER("mpu", Mpu, 1,
+                       "MPU (3PU: Wang et al., CVPR 2019), our PyTorch re-implementation of its "
+                       "progressive x2 levels trained here (models/mpu/): torchscript_upsampler "
+                       "with its model",
+                       learned::upsampler_params("mpu/mpu.pt"));
 
 }  // namespace
 }  // namespace pcb
