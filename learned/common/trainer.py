@@ -107,6 +107,7 @@ class Checkpoint:
         self.settings = {k: v for k, v in vars(args).items()
                          if k not in ("minutes", "checkpoint_every", "out", "work", "pcbench",
                                       "threads", "commit", "command")}
+        self.commit = getattr(args, "commit", None)  # the code that trains (kept on resume)
 
     def resume(self, model, opt, gen, log):
         """(history, iteration, training seconds) to continue from, fresh when none fits."""
@@ -116,6 +117,7 @@ class Checkpoint:
                 model.load_state_dict(c["model"])
                 opt.load_state_dict(c["opt"])
                 gen.set_state(c["gen"])
+                self.commit = c.get("commit")
                 log(f"resumed at iteration {c['iter']} ({c['train_s'] / 60:.1f} min trained)")
                 return c["history"], c["iter"], c["train_s"]
             log("checkpoint has other settings: starting again")
@@ -124,7 +126,7 @@ class Checkpoint:
     def save(self, model, opt, gen, history, it, train_s):
         torch.save({"model": model.state_dict(), "opt": opt.state_dict(), "gen": gen.get_state(),
                     "history": history, "iter": it, "train_s": train_s,
-                    "settings": self.settings}, self.path + ".tmp")
+                    "settings": self.settings, "commit": self.commit}, self.path + ".tmp")
         os.replace(self.path + ".tmp", self.path)
 
 

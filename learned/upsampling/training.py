@@ -119,6 +119,9 @@ def run(ns, data, phase, model, opt, step, gen, log, start_history=None, offset=
     history, start, train_s = ckpt.resume(model, opt, gen, log)
     if start == 0 and start_history is not None:
         history = start_history
+    if ckpt.commit is None:  # a checkpoint written before checkpoints kept it
+        ckpt.commit = ns.commit
+    history["commit"] = ckpt.commit  # the code that trained this phase
     if start > 0 and train_s >= ns.minutes * 60:
         log(f"{phase}: done before ({start} iterations, {train_s / 60:.1f} min)")
         return history, start, train_s
@@ -350,7 +353,8 @@ def export(g, name, args, history, run_info, train, val, data_s, log):
                 "batch": args.batch, "lr": args.lr, "weight_decay": args.weight_decay,
                 "final_train_loss": sum(h["loss"] for h in tail) / max(1, len(tail)),
                 "final_val_cd": last["cd"], "final_val_emd": last["emd"],
-                "data_s": round(data_s, 1), "commit": args.commit, "command": args.command,
+                "data_s": round(data_s, 1), "commit": history.get("commit", args.commit),
+                "command": args.command,
                 "threads": args.threads}
     training.update(run_info)
     if name in ("pu_gan", "gpu_gan"):
@@ -381,13 +385,30 @@ def export(g, name, args, history, run_info, train, val, data_s, log):
     log(f"exported {path} ({run_info['iters']} iterations, {run_info['wall_s'] / 60:.1f} min)")
 
 
+PATH_OPTIONS = ("--data", "--work", "--out", "--pretrain-work")
+
+
+def without_paths(argv):
+    """argv without the folder options (where things go, not what is trained) and their
+    values, for the card's retrain command."""
+    kept, skip = [], False
+    for a in argv:
+        if skip:
+            skip = False
+        elif a in PATH_OPTIONS:
+            skip = True
+        elif not a.startswith(tuple(o + "=" for o in PATH_OPTIONS)):
+            kept.append(a)
+    return kept
+
+
 def main(name):
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     add_args(ap, name)
     args = ap.parse_args()
     args.commit = trainer.git_commit()
-    args.command = trainer.retrain_command(name, sys.argv[1:])
+    args.command = trainer.retrain_command(name, without_paths(sys.argv[1:]))
     log = trainer.logger(args.work)
     torch.set_num_threads(args.threads)
     train, val, data_s = load_data(args, log)
