@@ -52,13 +52,15 @@ Params defaults(const std::vector<ParamSpec>& specs) {
 // scripts of tests/data/external/ (pure python3), every other parameter at its default. The
 // scripts are deterministic in {seed}; the filter's keeps every field (ASCII PLY in and out).
 // The learned methods (methods/learned/) run a tiny model of tests/learned/make_tiny_models.py
-// (usip and usip_desc too: their default models are trained separately).
+// (usip and usip_desc too: their default models are trained separately); torchscript_upsampler
+// the tiny up_half, the learned upsamplers (pu_net, mpu, pu_gan, gpu_gan) their committed models.
 json conformance_given(const std::string& method) {
     const std::string py = test::py_prefix();
     if (method == "torchscript_detector" || method == "usip")
         return {{"model", test::tiny_model("det_shift")}};
     if (method == "torchscript_descriptor" || method == "usip_desc")
         return {{"model", test::tiny_model("desc_known")}};
+    if (method == "torchscript_upsampler") return {{"model", test::tiny_model("up_half")}};
     static const std::map<std::string, json> given = {
         {"external_filter",
          {{"command", py + "every_second.py {input} {output}"}, {"output_format", "ply"}}},
