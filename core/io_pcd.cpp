@@ -112,6 +112,14 @@ void check_header_against_file(const std::string& path, uintmax_t file_size) {
         if (tok.empty() || tok[0][0] == '#') continue;
         const std::vector<double> v = header_numbers(tok);
         const std::string_view key = tok[0];
+        // PCL takes a line by its keyword's first letters ("COUNTz 1 1222..." is a COUNT line to
+        // it, whose huge count it then allocates: found by fuzz/fuzz_pcd), so a word that merely
+        // starts with a keyword is an error here rather than a line this check skips.
+        for (const std::string_view kw : {"VERSION", "FIELDS", "SIZE", "TYPE", "COUNT", "WIDTH",
+                                          "HEIGHT", "VIEWPOINT", "POINTS"})
+            if (key.size() > kw.size() && key.substr(0, kw.size()) == kw)
+                fail("'" + std::string(key) + "' is not a header keyword (expected '" +
+                     std::string(kw) + "')");
         if (key.substr(0, 4) == "DATA") {
             // Exactly "DATA ascii|binary|binary_compressed": PCL's own reading of other DATA
             // lines ("DATA binary_compr 0" followed by more header lines) made it take sizes

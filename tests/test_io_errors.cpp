@@ -242,6 +242,13 @@ TEST_F(IoBinErrors, PcdGarbageAndMissing) {
                    "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n"
                    "WIDTH 99999999999\nHEIGHT 1\nPOINTS 99999999999\nDATA binary\n");
     EXPECT_TRUE(throws_with([&] { read_pcd(h); }, {h, "claims"}));
+    // PCL reads "COUNTz" as COUNT and allocated its huge count (fuzz/regressions/pcd/oom-7499...).
+    const std::string z =
+        write_file("countz.pcd",
+                   "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNTz 1 122222222222 1\n"
+                   "WIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA ascii\n1 2 3\n");
+    EXPECT_TRUE(
+        throws_with([&] { read_pcd(z); }, {z, "line 5", "'COUNTz' is not a header keyword"}));
     const std::string m = path("missing.pcd");
     EXPECT_TRUE(throws_with([&] { read_cloud(m); }, {m, "cannot open"}));
 }
