@@ -1,8 +1,9 @@
-"""Trains a learned upsampler (PU-Net, PU-GAN or GPU-GAN) on harness-made patches of catalogue
-meshes no experiment evaluates on, and exports its generator as a TorchScript model with its card
-(models/<name>/). Run through `scripts/train pu_net|pu_gan|gpu_gan` (builds pcbench first).
+"""Trains a learned upsampler (PU-Net, MPU, PU-GAN or GPU-GAN) on harness-made patches of
+catalogue meshes no experiment evaluates on, and exports its generator as a TorchScript model
+with its card (models/<name>/). Run through `scripts/train pu_net|mpu|pu_gan|gpu_gan` (builds
+pcbench first).
 
-PU-Net trains alone (100 EMD + PU-Net's repulsion). PU-GAN and GPU-GAN share phase A (the PU-GAN
+PU-Net trains alone (100 EMD + PU-Net's repulsion); MPU alone with its curriculum (train_mpu). PU-GAN and GPU-GAN share phase A (the PU-GAN
 generator with 100 EMD + 10 uniform + 1 repulsion, no discriminator, docs/learned_brief.md §8),
 cached in build/train/pugan_phase_a and reused by whichever runs second with the same settings;
 phase B adds the method's discriminator: PU-GAN's with LSGAN weight 0.5, GPU-GAN's (dense graph
