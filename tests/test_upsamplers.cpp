@@ -63,6 +63,16 @@ double coverage_gap(const Cloud& c) {
     return s / static_cast<double>(d.size());
 }
 
+// Mean and largest | ||p|| - 1 | over the points of `c`.
+std::pair<double, double> radial_deviation(const Cloud& c) {
+    double sum = 0.0, worst = 0.0;
+    for (const auto& p : c.points) {
+        const double dev = std::abs(p.cast<double>().norm() - 1.0);
+        sum += dev, worst = std::max(worst, dev);
+    }
+    return {sum / static_cast<double>(c.size()), worst};
+}
+
 struct Case {
     const char* name;
     json params;
@@ -90,12 +100,7 @@ TEST(Upsamplers, StayOnTheSphereWithTheExactCountAndCoverIt) {
         ASSERT_EQ(out.size(), 8192u);
         EXPECT_EQ(ctx.counts.at("points_short"), 0.0);
         EXPECT_GE(ctx.counts.at("points_made"), 8192.0);
-        double sum = 0.0, worst = 0.0;
-        for (const auto& p : out.points) {
-            const double dev = std::abs(p.cast<double>().norm() - 1.0);
-            sum += dev, worst = std::max(worst, dev);
-        }
-        const double mean = sum / static_cast<double>(out.size());
+        const auto [mean, worst] = radial_deviation(out);
         const double gap = coverage_gap(out);
         std::printf("%-18s %-28s mean dev %.2e  max dev %.2e  gap %.4f (input %.4f)\n", c.name,
                     c.params.dump().c_str(), mean, worst, gap, input_gap);
@@ -133,12 +138,7 @@ TEST(Upsamplers, LearnedOnesStayOnTheSphere) {
         const Cloud out = run(c.name, json::object(), in, ctx);
         ASSERT_EQ(out.size(), 8192u);
         EXPECT_EQ(ctx.counts.at("points_short"), 0.0);
-        double sum = 0.0, worst = 0.0;
-        for (const auto& p : out.points) {
-            const double dev = std::abs(p.cast<double>().norm() - 1.0);
-            sum += dev, worst = std::max(worst, dev);
-        }
-        const double mean = sum / static_cast<double>(out.size());
+        const auto [mean, worst] = radial_deviation(out);
         const double gap = coverage_gap(out);
         std::printf("%-8s mean dev %.2e  max dev %.2e  gap %.4f (input %.4f)\n", c.name, mean,
                     worst, gap, input_gap);

@@ -24,6 +24,7 @@ import time
 
 import torch
 
+from learned.common.cache import cached_build
 from learned.common.ply import read_ply_xyz
 from learned.common.prims import farthest_point_sample, knn
 
@@ -129,20 +130,8 @@ def build(pcbench, meshes, samples, patches, log):
 
 
 def load_or_build(cache, **kw):
-    """The data of build(**kw), cached in `cache` (rebuilt when any setting differs)."""
-    key = json.dumps({k: v for k, v in kw.items() if k not in ("log", "pcbench")},
-                     sort_keys=True)
-    if os.path.exists(cache):
-        data = torch.load(cache)
-        if data.get("key") == key:
-            kw["log"](f"data: {cache} (cached)")
-            return data
-    data = build(**kw)
-    data["key"] = key
-    os.makedirs(os.path.dirname(cache), exist_ok=True)
-    torch.save(data, cache + ".tmp")
-    os.replace(cache + ".tmp", cache)
-    return data
+    """The data of build(**kw), cached in `cache` (rebuilt when any setting differs; the binary's path is not a setting)."""
+    return cached_build(cache, build, kw, ignore=("log", "pcbench"))
 
 
 def nonuniform_indices(n, k, gen):

@@ -18,6 +18,8 @@ import time
 
 import torch
 
+from learned.common.cache import cached_build
+
 from learned.common.features import normals_curvature
 from learned.common.ply import read_ply_xyz
 
@@ -103,18 +105,7 @@ def build(pcbench, seeds, scans, normal_radius_m, leaf_m, log):
 
 def load_or_build(cache, **kw):
     """The data of build(**kw), cached in `cache` (rebuilt when any setting differs)."""
-    key = json.dumps({k: v for k, v in kw.items() if k != "log"}, sort_keys=True)
-    if os.path.exists(cache):
-        data = torch.load(cache)
-        if data.get("key") == key:
-            kw["log"](f"data: {cache} (cached)")
-            return data
-    data = build(**kw)
-    data["key"] = key
-    os.makedirs(os.path.dirname(cache), exist_ok=True)
-    torch.save(data, cache + ".tmp")
-    os.replace(cache + ".tmp", cache)
-    return data
+    return cached_build(cache, build, kw)
 
 
 if __name__ == "__main__":
