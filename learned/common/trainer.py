@@ -23,10 +23,15 @@ def add_common_args(ap, iters):
     ap.add_argument("--leaf", type=float, default=0.3, help="voxel grid of the scans (m)")
     ap.add_argument("--scans", type=int, default=40, help="scans per training street")
     ap.add_argument("--val-scans", type=int, default=20, help="scans of the validation street")
-    ap.add_argument("--train-seeds", default=",".join(map(str, usip_data.TRAIN_SEEDS)),
-                    help="lidar_street layout seeds to train on (reserved range 9000-9999)")
-    ap.add_argument("--val-seeds", default=",".join(map(str, usip_data.VALIDATION_SEEDS)),
-                    help="layout seeds of the validation street(s)")
+    ap.add_argument("--train-seeds", default="",
+                    help="comma-separated layout seeds to train on (reserved range 9000-9999; "
+                         "default " + ",".join(map(str, usip_data.TRAIN_SEEDS)) + "), or for "
+                         "--kind objects meshes (default: learned/upsampling/data.py "
+                         "TRAIN_MESHES)")
+    ap.add_argument("--val-seeds", default="",
+                    help="layout seeds of the validation street(s) or room(s) (default " +
+                         ",".join(map(str, usip_data.VALIDATION_SEEDS)) + "), or for --kind "
+                         "objects meshes (default VALIDATION_MESHES)")
     ap.add_argument("--val-pairs", type=int, default=16, help="validation pairs")
     ap.add_argument("--val-every", type=int, default=100, help="validate every N iterations")
     ap.add_argument("--checkpoint-every", type=int, default=25, help="checkpoint interval")
@@ -71,22 +76,44 @@ def logger(work):
     return log
 
 
+def data_groups(args, pcbench_check=True):
+    """(training groups, validation groups) of args.kind: layout seeds (street, room; the
+    reserved range only, never both) or meshes (objects: the upsamplers' training split, none
+    that an experiment names)."""
+    kind = getattr(args, "kind", "street")
+    if kind == "objects":
+        from learned.upsampling import data as up_data
+        train = args.train_seeds.split(",") if args.train_seeds else up_data.TRAIN_MESHES
+        val = args.val_seeds.split(",") if args.val_seeds else up_data.VALIDATION_MESHES
+        if pcbench_check:
+            used = up_data.used_meshes(args.pcbench) & set(train + val)
+            if used:
+                sys.exit(f"train: an experiment evaluates on mesh(es) {sorted(used)}")
+    else:
+        train = [int(s) for s in (args.train_seeds or
+                                  ",".join(map(str, usip_data.TRAIN_SEEDS))).split(",")]
+        val = [int(s) for s in (args.val_seeds or
+                                ",".join(map(str, usip_data.VALIDATION_SEEDS))).split(",")]
+        for s in train + val:
+            if s not in usip_data.RESERVED_SEEDS:
+                sys.exit(f"train: layout seed {s} is outside the reserved training range "
+                         "9000-9999")
+    if set(train) & set(val):
+        sys.exit("train: a validation group is also a training group")
+    return train, val
+
+
 def load_data(args, log):
-    """The training and validation streets (reserved layout seeds only, never both), made by the
-    harness and cached in args.work; returns (train, val, seconds spent)."""
-    train_seeds = [int(s) for s in args.train_seeds.split(",")]
-    val_seeds = [int(s) for s in args.val_seeds.split(",")]
-    for s in train_seeds + val_seeds:
-        if s not in usip_data.RESERVED_SEEDS:
-            sys.exit(f"train: layout seed {s} is outside the reserved training range 9000-9999")
-    if set(train_seeds) & set(val_seeds):
-        sys.exit("train: a validation street is also a training street")
+    """The training and validation clouds of args.kind (default street), made by the harness and
+    cached in args.work; returns (train, val, seconds spent)."""
+    train_groups, val_groups = data_groups(args)
     common = dict(pcbench=args.pcbench, normal_radius_m=args.normal_radius, leaf_m=args.leaf,
-                  log=log)
+                  log=log, kind=getattr(args, "kind", "street"),
+                  min_points=getattr(args, "points", 0))
     t0 = time.time()
-    train = usip_data.load_or_build(os.path.join(args.work, "train.pt"), seeds=train_seeds,
+    train = usip_data.load_or_build(os.path.join(args.work, "train.pt"), seeds=train_groups,
                                     scans=args.scans, **common)
-    val = usip_data.load_or_build(os.path.join(args.work, "val.pt"), seeds=val_seeds,
+    val = usip_data.load_or_build(os.path.join(args.work, "val.pt"), seeds=val_groups,
                                   scans=args.val_scans, **common)
     torch.set_num_threads(args.threads)
     return train, val, time.time() - t0

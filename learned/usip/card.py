@@ -8,7 +8,12 @@ import torch
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, ROOT)
+from learned.usip.data import KINDS  # noqa: E402
 from learned.usip.model import UsipDetector  # noqa: E402
+
+ROTATION = {"z": "rotation about z U(0, 2π)", "y": "rotation about the camera's y axis "
+            "(vertical in the room) U(0, 2π)", "so3": "uniformly random rotation"}
+HELD_OUT = {"street": "held-out street", "room": "held-out room", "objects": "held-out meshes"}
 
 
 def read_meta(path):
@@ -33,19 +38,50 @@ def write_card(folder):
     params = sum(p.numel() for p in UsipDetector().parameters())  # the frozen file has none
     first_val, last_val = history["val"][0], history["val"][-1]
     head = history["train"][:50]
+    kind, u = t.get("kind", "street"), t.get("scale", 1.0)
+    rot = ROTATION[t.get("rotation", "z")]
+    folder_name = os.path.basename(os.path.normpath(folder))
+    if kind == "objects":
+        groups = (f"{len(d['layout_seeds'])} meshes ({', '.join(d['layout_seeds'])}) × "
+                  f"{d['scans_per_seed']} samples = {len(d['points_per_scan'])} clouds for "
+                  f"training; validation: {', '.join(v['layout_seeds'])} × "
+                  f"{v['scans_per_seed']} samples. The meshes are the upsamplers' training "
+                  "split (learned/upsampling/data.py): the trainer refuses a mesh that a "
+                  "manifest under `experiments/` or a generator default names, so no evaluation "
+                  "sees one.")
+        thinning = (f"No voxel grid (the evaluation's object clouds have none), "
+                    f"{min(d['points_per_scan'])}–{max(d['points_per_scan'])} points")
+    else:
+        unit = "scans" if kind == "street" else "views"
+        groups = (f"layout seeds {d['layout_seeds']} × {d['scans_per_seed']} {unit} = "
+                  f"{len(d['points_per_scan'])} {unit} for training"
+                  + (f" ({d['dropped_below_points']} with fewer than {pre['points']} points "
+                     "left out)" if d.get("dropped_below_points") else "")
+                  + f"; validation: layout seed(s) {v['layout_seeds']} × "
+                  f"{v['scans_per_seed']} {unit}. Layout seeds 9000–9999 are reserved for "
+                  "training learned models: `tests/learned/test_usip.py` fails if a manifest "
+                  "under `experiments/` evaluates on one (the evaluations use other "
+                  + ("streets)." if kind == "street" else "rooms)."))
+        thinning = (f"Each {unit[:-1]} through a {d['voxel_leaf_m']} m voxel grid (as the "
+                    "evaluation manifests do before their detectors), "
+                    f"{min(d['points_per_scan'])}–{max(d['points_per_scan'])} points")
+    if folder_name == "usip":
+        run_as = "Run it as the detector `usip` (default model `usip/usip.pt`, i.e. this file)"
+    else:
+        run_as = (f"Run it as the detector `usip` with `\"model\": \"{folder_name}/usip.pt\"` "
+                  "(its own N, M and feature radius are the defaults then)")
     lines = [
-        f"# `{os.path.basename(os.path.normpath(folder))}` — USIP keypoint detector, trained "
-        "here",
+        f"# `{folder_name}` — USIP keypoint detector, trained here ({kind} kind)",
         "",
         "The USIP detector of papers/002 (Li & Lee, ICCV 2019) in a small version that trains on "
         "this project's 2-core CPU within an hour: network and losses written for pcbench from "
         "docs/learned_brief.md (`learned/usip/model.py`, `losses.py`), trained by "
-        "`learned/usip/train.py` on simulated street scans the harness makes. **A baseline, not "
-        "a reproduction**: smaller network, fewer points and nodes, simulated data and a few "
-        "thousand pairs instead of KITTI's 20k pairs × hundreds of epochs.",
+        f"`learned/usip/train.py --kind {kind}` on simulated data the harness makes. **A "
+        "baseline, not a reproduction**: smaller network, fewer points and nodes, simulated "
+        "data and a few thousand pairs instead of the paper's tens of thousands × hundreds of "
+        "epochs.",
         "",
-        "Run it as the detector `usip` (default model `usip/usip.pt`, i.e. this file): "
-        "`pcbench list methods` gives its parameters; docs/learned.md the contract.",
+        f"{run_as}: `pcbench list methods` gives its parameters; docs/learned.md the contract.",
         "",
         "## Network",
         f"- kNN variant of the feature-proposal network, {params:,} parameters (paper: "
@@ -66,20 +102,14 @@ def write_card(folder):
         "and σ threshold (`nms_radius_m`, `sigma_max`; off by default).",
         "",
         "## Training data (kept apart from every evaluation)",
-        f"- `lidar_street` scans (64 beams, 2 cm range noise, random heading), layout seeds "
-        f"{d['layout_seeds']} × {d['scans_per_seed']} scans = {len(d['points_per_scan'])} scans "
-        "for training; validation: layout seed(s) "
-        f"{v['layout_seeds']} × {v['scans_per_seed']} scans. Layout seeds 9000–9999 are "
-        "reserved for training learned models: `tests/learned/test_usip.py` fails if a manifest "
-        "under `experiments/` evaluates on one (the evaluations use other streets).",
-        f"- Each scan through a {d['voxel_leaf_m']} m voxel grid (as the evaluation manifests do "
-        f"before their detectors), {min(d['points_per_scan'])}–{max(d['points_per_scan'])} "
-        f"points; normals and curvature at r = {d['normal_radius_m']} m on the whole scan "
+        f"- {KINDS[kind]}: {groups}",
+        f"- {thinning}; normals and curvature at r = {d['normal_radius_m']} m on the whole cloud "
         "(learned/common/features.py, the C++ adapter's definition).",
-        "- Per pair (USIP's protocol): two independent random N-point subsets of one scan, one "
-        "rotation about z U(0, 2π) and scale U(0.9, 1.1) for both, then a random pose for the "
-        "second (rotation about z, translation U(−0.5, 0.5)³ m), jitter N(0, 0.04) clipped at "
-        "0.12 m on points and nodes, N(0, 0.01) clipped at 0.05 on the features.",
+        f"- Per pair (USIP's protocol): two independent random N-point subsets of one cloud, one "
+        f"{rot} and scale U(0.9, 1.1) for both, then a random pose for the second (such a "
+        f"rotation, translation U(−{0.5 * u:g}, {0.5 * u:g})³ m), jitter N(0, {0.04 * u:g}) "
+        f"clipped at {0.12 * u:g} m on points and nodes, N(0, 0.01) clipped at 0.05 on the "
+        "features.",
         f"- Data hash (SHA-256 of the training clouds and features): `{t['data_hash']}`.",
         f"- Regenerate: `{stored_command(t)}` (makes the data with the harness, trains, "
         "exports this folder; resumable).",
@@ -99,10 +129,11 @@ def write_card(folder):
         + f"; torch {meta['torch_version']}, "
         f"{t.get('threads', 2)} thread(s).",
         f"- Losses: training {sum(h['loss'] for h in head) / len(head):.3f} (first 50 "
-        f"iterations) → {t['final_train_loss']:.3f} (last 50); validation (held-out street, "
+        f"iterations) → {t['final_train_loss']:.3f} (last 50); validation ({HELD_OUT[kind]}, "
         f"fixed pairs) {first_val['loss']:.3f} at start → {last_val['loss']:.3f} (L_c "
         f"{last_val['lc']:.3f}, L_p {last_val['lp']:.3f}).",
-        f"- Validation repeatability of the 128 smallest-σ keypoints (0.5 m, held-out street): "
+        f"- Validation repeatability of the 128 smallest-σ keypoints ({0.5 * u:g} m, "
+        f"{HELD_OUT[kind]}): "
         f"{first_val['rep128']:.3f} untrained → {last_val['rep128']:.3f}"
         + (f"; 128 random FPS nodes of the same clouds (no network): "
            f"{t['val_rep128_nodes']:.3f}" if "val_rep128_nodes" in t else "") + ".",

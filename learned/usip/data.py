@@ -1,10 +1,13 @@
 """Training and validation data for the USIP detector, made by the harness itself.
 
-Scans come from `lidar_street` streets whose layout seeds are reserved for training (see
+Three dataset kinds (KINDS), as papers/002's figures: `street` scans come from `lidar_street`
+streets and `room` views from `room_scan` rooms whose layout seeds are reserved for training (see
 TRAIN_SEEDS / VALIDATION_SEEDS below and docs/training.md: no manifest under experiments/ may
-evaluate on them; tests/learned/test_split.py checks it). `pcbench dataset --export` writes the
-scans, `pcbench apply voxel_grid` thins each to the 0.3 m grid the evaluation manifests apply
-before their detectors, and each scan gets the per-point features the C++ adapter computes on its
+evaluate on them; tests/learned/test_usip.py checks it); `objects` are `object_pairs` samples of
+the CGAL catalogue meshes of the upsamplers' training split (learned/upsampling/data.py
+TRAIN_MESHES / VALIDATION_MESHES: meshes no manifest evaluates on). `pcbench dataset --export`
+writes the clouds, `pcbench apply voxel_grid` thins each to the grid the evaluation manifests
+apply before their detectors (streets 0.3 m, rooms 0.03 m, objects none), and each scan gets the per-point features the C++ adapter computes on its
 input cloud (learned/common/features.py); training then draws random N-point subsets of them, as
 the adapter does, so training sees what inference sees.
 """
@@ -38,16 +41,46 @@ def subset_indices(n, points, gen):
     return torch.arange(n)
 
 
-def export_scans(pcbench, seeds, scans, leaf_m, workdir, log):
-    """Voxelised scans (a list of float32 [n,3] arrays) of `scans` scans of each layout seed,
-    their poses (float64 4x4 T_world_scan) and their street (the layout seed)."""
+# What each kind's training clouds are. A group is a layout seed (street, room) or a mesh
+# (objects); `scans` clouds are made per group.
+KINDS = {
+    "street": "`lidar_street` scans (64 beams, 2 cm range noise, random heading)",
+    "room": "`room_scan` views (Kinect-like, 320x240, 4 deg apart) of rooms furnished with "
+            "training-split catalogue meshes",
+    "objects": "`object_pairs` samples (8192 uniform surface points with normals in the unit "
+               "sphere) of the training-split catalogue meshes",
+}
+
+
+def room_objects(seed):
+    """The four catalogue meshes of a training room: training-split meshes only (the evaluation
+    rooms hold room_scan's default objects)."""
+    from learned.upsampling.data import TRAIN_MESHES
+    return ",".join(TRAIN_MESHES[(4 * seed + j) % len(TRAIN_MESHES)] for j in range(4))
+
+
+def dataset_entry(kind, group, scans):
+    if kind == "street":
+        return {"generator": "lidar_street", "label": f"street {group}",
+                "params": {"scans": scans, "layout_seed": group, "random_yaw": True}}
+    if kind == "room":
+        return {"generator": "room_scan", "label": f"room {group}",
+                "params": {"views": scans, "image_scale": 0.5, "layout_seed": group,
+                           "objects": room_objects(group)}}
+    return {"generator": "object_pairs", "label": f"mesh {group}",
+            "params": {"meshes": group, "points": 8192, "pairs_per_mesh": scans}}
+
+
+def export_scans(pcbench, seeds, scans, leaf_m, workdir, log, kind="street"):
+    """Voxelised scans (a list of float32 [n,3] arrays) of `scans` scans of each group (layout
+    seed or mesh), their poses (float64 4x4 T_world_scan; identity for objects) and their group.
+    leaf_m 0 = no voxel grid."""
     manifest = {
         "name": "usip_training_data",
-        "description": "training scans of learned/usip (layout seeds reserved for training)",
+        "description": "training clouds of learned/usip (reserved layout seeds or training-split "
+                       "meshes)",
         "seed": 1,
-        "datasets": [{"generator": "lidar_street", "label": f"street {s}",
-                      "params": {"scans": scans, "layout_seed": s, "random_yaw": True}}
-                     for s in seeds],
+        "datasets": [dataset_entry(kind, s, scans) for s in seeds],
         "stages": {"detector": [{"method": "random"}]},
         "metrics": ["repeatability"],
     }
@@ -61,30 +94,44 @@ def export_scans(pcbench, seeds, scans, leaf_m, workdir, log):
     folders = sorted((d for d in os.listdir(out) if os.path.isdir(os.path.join(out, d))),
                      key=lambda d: int(d.split("_")[0]))
     for seed, folder in zip(seeds, folders):
-        with open(os.path.join(out, folder, "poses.txt")) as f:
-            rows = {w[0]: w[1:] for w in (line.split() for line in f) if len(w) == 13}
+        rows = {}
+        if os.path.exists(os.path.join(out, folder, "poses.txt")):
+            with open(os.path.join(out, folder, "poses.txt")) as f:
+                rows = {w[0]: w[1:] for w in (line.split() for line in f) if len(w) == 13}
         names = sorted(f for f in os.listdir(os.path.join(out, folder))
-                       if f.endswith(".ply") and not f.endswith(".gt.ply"))
+                       if f.endswith(".ply") and f.count(".") == 1)  # not .gt/.b/.mesh
         for name in names:
             src = os.path.join(out, folder, name)
-            dst = src[:-4] + ".voxel.ply"
-            subprocess.run([pcbench, "apply", "voxel_grid", src, dst, "-p", f"leaf_m={leaf_m}"],
-                           check=True, stdout=subprocess.DEVNULL)
+            dst = src
+            if leaf_m > 0:
+                dst = src[:-4] + ".voxel.ply"
+                subprocess.run([pcbench, "apply", "voxel_grid", src, dst, "-p",
+                                f"leaf_m={leaf_m}"], check=True, stdout=subprocess.DEVNULL)
             clouds.append(read_ply_xyz(dst))
             t = torch.eye(4, dtype=torch.float64)
-            t[:3, :] = torch.tensor([float(x) for x in rows[name[:-4]]]).reshape(3, 4)
+            if name[:-4] in rows:
+                t[:3, :] = torch.tensor([float(x) for x in rows[name[:-4]]]).reshape(3, 4)
             poses.append(t)
             streets.append(seed)
         log(f"data: exported {folder} ({len(names)} scans)")
     return clouds, poses, streets
 
 
-def build(pcbench, seeds, scans, normal_radius_m, leaf_m, log):
+def build(pcbench, seeds, scans, normal_radius_m, leaf_m, log, kind="street", min_points=0):
     """{xyz: [S] float32 [n,3] tensors, feat: [S] [n,4] tensors, info} for the scans of
-    `seeds`."""
+    `seeds` (layout seeds or meshes); scans with fewer than min_points points are left out
+    (counted in info)."""
     torch.set_num_threads(1)  # small ops; a busy second core makes 2 threads 10x slower here
     with tempfile.TemporaryDirectory(prefix="pcb-usip-data-") as work:
-        clouds, poses, streets = export_scans(pcbench, seeds, scans, leaf_m, work, log)
+        clouds, poses, streets = export_scans(pcbench, seeds, scans, leaf_m, work, log, kind)
+    kept = [i for i, c in enumerate(clouds) if len(c) >= min_points]
+    dropped = len(clouds) - len(kept)
+    if dropped:
+        log(f"data: {dropped} of {len(clouds)} clouds have fewer than {min_points} points: left "
+            "out")
+    clouds = [clouds[i] for i in kept]
+    poses = [poses[i] for i in kept]
+    streets = [streets[i] for i in kept]
     xyz, feat = [], []
     t0 = time.time()
     for i, c in enumerate(clouds):
@@ -97,9 +144,14 @@ def build(pcbench, seeds, scans, normal_radius_m, leaf_m, log):
     for a, b in zip(xyz, feat):
         h.update(a.numpy().tobytes())
         h.update(b.numpy().tobytes())
-    info = {"generator": "lidar_street", "layout_seeds": list(seeds), "scans_per_seed": scans,
-            "random_yaw": True, "voxel_leaf_m": leaf_m, "normal_radius_m": normal_radius_m,
-            "points_per_scan": [int(len(c)) for c in clouds], "sha256": h.hexdigest()}
+    info = {"kind": kind, "generator": dataset_entry(kind, seeds[0], scans)["generator"],
+            "layout_seeds": list(seeds), "scans_per_seed": scans,
+            "entry": dataset_entry(kind, seeds[0], scans),
+            "voxel_leaf_m": leaf_m, "normal_radius_m": normal_radius_m,
+            "points_per_scan": [int(len(c)) for c in clouds], "dropped_below_points": dropped,
+            "sha256": h.hexdigest()}
+    if kind == "street":
+        info["random_yaw"] = True
     return {"xyz": xyz, "feat": feat, "poses": poses, "streets": streets, "info": info}
 
 
