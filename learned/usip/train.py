@@ -273,8 +273,8 @@ def deviations(args):
     ] + (["features on the 8192-point sample the subsets come from (the evaluation computes "
           "them on its 4096-point cloud: normals alike, neighbourhoods twice as dense)"]
          if args.kind == "objects" else []) + [
-        f"features: radius-PCA normals and curvature (r {args.normal_radius:g} m) on the "
-        "N-point subset",
+        f"features: radius-PCA normals and curvature (r {args.normal_radius:g} m) of the whole "
+        "cloud, given at the N subset points",
         f"lambda {args.lam:g} (the paper's KITTI default is 0.01; its Oxford run used 1)"]
 
 
