@@ -98,18 +98,25 @@ int sweep(const Plan& p, const RunArgs& a, bool rescore_only) {
     opt.stop = &g_stop;
     const RunSummary s = run_plan(p, opt);
     std::string collect_error;  // e.g. disk full: the records stay, the summary can be redone
-    try {
-        collect(opt.out_dir, p);
-    } catch (const std::exception& e) {
-        collect_error = e.what();
-    }
+    // A shard shares the folder with others still running: runs.csv is the collect step's
+    // (`pcbench collect`, or the collect job of `pcbench submit`), written once they are all done.
+    const bool sharded = opt.shard_count > 1;
+    if (!sharded) try {
+            collect(opt.out_dir, p);
+        } catch (const std::exception& e) {
+            collect_error = e.what();
+        }
     std::cerr << "pcbench: " << s.planned << " runs planned, " << s.in_shard << " in this shard, "
               << s.skipped << " already ok, " << s.elsewhere << " run by another process, ";
     if (s.rescored > 0 || rescore_only)
         std::cerr << s.rescored << " rescored (the metrics they lacked computed), ";
     if (rescore_only) std::cerr << s.unrun << " not stored as ok (`pcbench run` runs them), ";
-    std::cerr << s.ok << " ok, " << s.failed << " failed; records in " << runs_dir(opt.out_dir)
-              << ", summary in " << (fs::path(opt.out_dir) / "runs.csv").string() << "\n";
+    std::cerr << s.ok << " ok, " << s.failed << " failed; records in " << runs_dir(opt.out_dir);
+    if (sharded)
+        std::cerr << "; once every shard is done, `pcbench collect " << opt.out_dir
+                  << "` writes runs.csv, the tables and the verdict\n";
+    else
+        std::cerr << ", summary in " << (fs::path(opt.out_dir) / "runs.csv").string() << "\n";
     if (!s.problems.empty()) {
         std::cerr << "pcbench: runs not ok:";
         for (const auto& [status, n] : s.by_status) std::cerr << " " << n << " " << status;

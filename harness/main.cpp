@@ -7,6 +7,7 @@
 #include "core/error.hpp"
 #include "harness/commands.hpp"
 #include "harness/html_report.hpp"
+#include "harness/submit.hpp"
 #include "harness/worker.hpp"
 
 int main(int argc, char** argv) {
@@ -49,7 +50,9 @@ int main(int argc, char** argv) {
         ->capture_default_str()
         ->check(CLI::PositiveNumber);
     run->add_option("--shard", run_args.shard,
-                    "I/N: run only shard I (0-based) of N, split by run id");
+                    "I/N: run only shard I (0-based) of N, split by run id; N processes (other "
+                    "machines too) may share one --out; a shard leaves runs.csv to `pcbench "
+                    "collect`");
     run->add_flag("--no-resume", run_args.no_resume, "run again even the runs stored as ok");
     run->add_flag("--quiet,-q", run_args.quiet, "no progress output");
     run->add_flag("--in-process", run_args.in_process,
@@ -80,6 +83,64 @@ int main(int argc, char** argv) {
     rescore->add_flag("--quiet,-q", rescore_args.quiet, "no progress output");
     rescore->add_flag("--in-process", rescore_args.in_process,
                       "threads of this process instead of worker processes");
+
+    pcb::SubmitOptions sub;
+    auto* submit = app.add_subcommand(
+        "submit",
+        "run a manifest on a Slurm cluster: a job array of `run --shard I/N` tasks into one "
+        "results folder, then a collect job (afterany) that writes runs.csv, the report and "
+        "DIR/verdict.json; submitting again runs only the shards with runs not stored ok");
+    submit->add_option("MANIFEST", sub.manifest, "experiment manifest (JSON)")->required();
+    submit->add_option("--out", sub.out,
+                       "results folder on a filesystem every node sees (default results/<name>); "
+                       "the scripts and logs go to DIR/slurm/");
+    submit
+        ->add_option("--tasks,-n", sub.tasks,
+                     "N: array tasks = shards (default min(8, runs)); fixed at the first "
+                     "submission into DIR and kept in DIR/slurm/submit.json")
+        ->check(CLI::PositiveNumber);
+    submit
+        ->add_option("--cpus-per-task,-c", sub.cpus_per_task,
+                     "CPUs of each task (sbatch --cpus-per-task); a task runs cpus/threads runs at "
+                     "a time (--jobs)")
+        ->capture_default_str()
+        ->check(CLI::PositiveNumber);
+    submit
+        ->add_option("--threads", sub.threads,
+                     "threads of each run (run --threads); at most --cpus-per-task")
+        ->capture_default_str()
+        ->check(CLI::PositiveNumber);
+    submit->add_option("--partition,-p", sub.partition,
+                       "sbatch --partition (default: the cluster's)");
+    submit->add_option("--time,-t", sub.time,
+                       "sbatch --time of each task and of the collect job, e.g. 2:00:00");
+    submit->add_option("--mem", sub.mem, "sbatch --mem of each task, e.g. 4G");
+    submit->add_option("--account,-A", sub.account, "sbatch --account");
+    submit
+        ->add_option("--sbatch-arg", sub.sbatch_args,
+                     "another sbatch argument for both jobs, e.g. --sbatch-arg=--qos=long "
+                     "(repeatable)")
+        ->expected(1)
+        ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+    submit->add_option("--baseline", sub.baseline,
+                       "the collect job also compares against this baseline (compare.md; a "
+                       "regression makes the verdict 'regressions')");
+    submit->add_option("--pcbench", sub.binary,
+                       "the pcbench binary the tasks run (default this one); the nodes must see "
+                       "it at this path");
+    submit->add_flag("--dry-run", sub.dry_run,
+                     "print the scripts and sbatch calls; submit nothing");
+    submit->add_flag("--wait", sub.wait,
+                     "block until the collect job ends; exit with its verdict (0 ok, 1 otherwise)");
+
+    std::string collect_dir, collect_baseline;
+    auto* collect = app.add_subcommand(
+        "collect",
+        "after the shards of a sweep (submit, --shard): runs.csv, tables, claims and plot data "
+        "as `report`, with --baseline compare.md, and DIR/verdict.json; exit 0 when every run is "
+        "ok and nothing regressed");
+    collect->add_option("DIR", collect_dir, "results folder")->required();
+    collect->add_option("--baseline", collect_baseline, "baseline JSON to compare against");
 
     std::string dir, formats = "md,csv,tex";
     auto* report = app.add_subcommand(
@@ -176,6 +237,8 @@ int main(int argc, char** argv) {
         if (*plan) return pcb::cli::plan(manifest, as_json);
         if (*run) return pcb::cli::run(run_args);
         if (*rescore) return pcb::cli::rescore(rescore_args);
+        if (*submit) return pcb::submit(sub);
+        if (*collect) return pcb::collect_sweep(collect_dir, collect_baseline);
         if (*report) return pcb::cli::report(dir, formats);
         if (*report_index) {
             pcb::write_reports_index(reports_dir);
