@@ -30,4 +30,9 @@ if(SYSTEM_PYTHON3)
            ${CMAKE_CURRENT_SOURCE_DIR}/learned/test_upsampling.py $<TARGET_FILE:pcbench> ${CMAKE_SOURCE_DIR})
   set_tests_properties(learned_upsampling_py PROPERTIES TIMEOUT 600
                        ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
+  # `pcbench submit` against a real one-node Slurm (scripts/slurm-local): root only; without
+  # root it exits 77, which ctest reports as skipped (never as passed).
+  add_test(NAME slurm_submit_py COMMAND ${SYSTEM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/slurm/test_submit.py
+           $<TARGET_FILE:pcbench> ${CMAKE_SOURCE_DIR})
+  set_tests_properties(slurm_submit_py PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
 endif()
