@@ -233,13 +233,7 @@ int compare(const std::string& dir, const std::string& baseline,
                   << " runs\n";
         return 0;
     }
-    ojson b;
-    try {
-        b = ojson::parse(read_file(baseline));
-    } catch (const ojson::parse_error& e) {
-        throw Error(baseline + ": invalid JSON (" + e.what() + ")");
-    }
-    const CompareResult res = compare_to_baseline(records, b, baseline);
+    const CompareResult res = compare_to_baseline_file(records, baseline);
     std::cout << res.markdown;
     return res.regressions > 0 ? 1 : 0;
 }

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "core/error.hpp"
+#include "core/fs.hpp"
 #include "core/registry.hpp"
 #include "harness/collect.hpp"
 #include "harness/labels.hpp"
@@ -155,5 +156,16 @@ CompareResult compare_checked(const std::vector<RunRecord>& records, const ojson
 }
 
 }  // namespace
+
+CompareResult compare_to_baseline_file(const std::vector<RunRecord>& records,
+                                       const std::string& baseline_file) {
+    ojson b;
+    try {
+        b = ojson::parse(read_file(baseline_file));
+    } catch (const ojson::parse_error& e) {
+        throw Error(baseline_file + ": invalid JSON (" + e.what() + ")");
+    }
+    return compare_to_baseline(records, b, baseline_file);
+}
 
 }  // namespace pcb

@@ -34,5 +34,8 @@ struct CompareResult {
 
 CompareResult compare_to_baseline(const std::vector<RunRecord>& records, const ojson& baseline,
                                   const std::string& baseline_file);
+/// The same, reading the baseline from `baseline_file` (invalid JSON: an error naming it).
+CompareResult compare_to_baseline_file(const std::vector<RunRecord>& records,
+                                       const std::string& baseline_file);
 
 }  // namespace pcb

@@ -449,13 +449,7 @@ int collect_sweep(const std::string& out_dir, const std::string& baseline) {
     }
     size_t regressions = 0;
     if (!baseline.empty()) {
-        ojson b;
-        try {
-            b = ojson::parse(read_file(baseline));
-        } catch (const ojson::parse_error& e) {
-            throw Error(baseline + ": invalid JSON (" + e.what() + ")");
-        }
-        const CompareResult res = compare_to_baseline(records, b, baseline);
+        const CompareResult res = compare_to_baseline_file(records, baseline);
         regressions = res.regressions;
         atomic_write_string((fs::path(out_dir) / "compare.md").string(), res.markdown);
         std::cout << res.markdown;
