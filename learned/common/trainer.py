@@ -109,7 +109,7 @@ def load_data(args, log):
     train_groups, val_groups = data_groups(args)
     common = dict(pcbench=args.pcbench, normal_radius_m=args.normal_radius, leaf_m=args.leaf,
                   log=log, kind=getattr(args, "kind", "street"),
-                  min_points=getattr(args, "points", 0))
+                  min_points=getattr(args, "min_points", 0))
     t0 = time.time()
     train = usip_data.load_or_build(os.path.join(args.work, "train.pt"), seeds=train_groups,
                                     scans=args.scans, **common)

@@ -9,6 +9,8 @@ sys.path.insert(0, ROOT)
 
 import torch  # noqa: E402
 
+from learned.common.card import finish_card  # noqa: E402
+
 from learned.upsampling.models import GENERATORS, GPUGANDiscriminator, PUGANDiscriminator, \
     parameter_count  # noqa: E402
 
@@ -127,13 +129,8 @@ def write_card(folder, name):
         f"- Validation (fixed inputs from the held-out meshes, no augmentation): CD "
         f"{first['cd']:.5f} → {last['cd']:.5f}, EMD {first['emd']:.4f} → {last['emd']:.4f} "
         "(untrained → trained; unit-sphere patch units).",
-        "- Loss curve: ![loss](loss.png)",
-        f"- Trained at commit `{t['commit']}`.",
-        "",
-        "## Deviations from the paper",
-    ] + [f"- {x}" for x in meta["deviations"]] + [""]
-    with open(os.path.join(folder, "README.md"), "w") as f:
-        f.write("\n".join(lines))
+    ]
+    finish_card(folder, lines, t["commit"], meta["deviations"])
 
 
 if __name__ == "__main__":

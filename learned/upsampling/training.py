@@ -176,11 +176,17 @@ def settings(args, **over):
     return ns
 
 
-def train_pu_net(args, data, log):
+def generator_setup(args, name):
+    """(generator, its Adam, the batch generator) of a training from args.seed."""
     torch.manual_seed(args.seed)
-    g = GENERATORS["pu_net"](args.patch_points, args.ratio)
-    opt = torch.optim.Adam(g.parameters(), lr=args.lr, weight_decay=args.weight_decay)
-    gen = torch.Generator().manual_seed(args.seed)
+    g = GENERATORS[name](args.patch_points, args.ratio)
+    opt = torch.optim.Adam(g.parameters(), lr=args.lr, betas=(0.9, 0.999),
+                           weight_decay=args.weight_decay)
+    return g, opt, torch.Generator().manual_seed(args.seed)
+
+
+def train_pu_net(args, data, log):
+    g, opt, gen = generator_setup(args, "pu_net")
 
     def step(batch, _trained_s):
         x, gt, radius = batch
@@ -203,11 +209,7 @@ def train_mpu(args, data, log):
     truth to 2P), weight 2; the second third level 2's weights alone on the x4 output; the last
     third every weight, with 3PU's Chamfer threshold (distances beyond 2 x their mean count 0).
     Loss: 50 x Chamfer (sum of both mean squared directions) + repulsion (h 0.001)."""
-    torch.manual_seed(args.seed)
-    g = GENERATORS["mpu"](args.patch_points, args.ratio)
-    opt = torch.optim.Adam(g.parameters(), lr=args.lr, betas=(0.9, 0.999),
-                           weight_decay=args.weight_decay)
-    gen = torch.Generator().manual_seed(args.seed)
+    g, opt, gen = generator_setup(args, "mpu")
     first = list(g.levels[0].parameters())
 
     def step(batch, trained_s):
@@ -237,10 +239,7 @@ def train_mpu(args, data, log):
 
 def phase_a(args, data, log):
     """The shared PU-GAN generator pretraining (no D); returns (G, history, iterations, s)."""
-    torch.manual_seed(args.seed)
-    g = GENERATORS["pu_gan"](args.patch_points, args.ratio)
-    opt = torch.optim.Adam(g.parameters(), lr=args.lr, weight_decay=args.weight_decay)
-    gen = torch.Generator().manual_seed(args.seed)
+    g, opt, gen = generator_setup(args, "pu_gan")
 
     def step(batch, _trained_s):
         x, gt, radius = batch

@@ -8,6 +8,7 @@ import torch
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, ROOT)
+from learned.common.card import finish_card  # noqa: E402
 from learned.usip.data import KINDS  # noqa: E402
 from learned.usip.model import UsipDetector  # noqa: E402
 
@@ -137,13 +138,8 @@ def write_card(folder):
         f"{first_val['rep128']:.3f} untrained → {last_val['rep128']:.3f}"
         + (f"; 128 random FPS nodes of the same clouds (no network): "
            f"{t['val_rep128_nodes']:.3f}" if "val_rep128_nodes" in t else "") + ".",
-        "- Loss curve: ![loss](loss.png)",
-        f"- Trained at commit `{t['commit']}`.",
-        "",
-        "## Deviations from the paper",
-    ] + [f"- {x}" for x in meta["deviations"]] + [""]
-    with open(os.path.join(folder, "README.md"), "w") as f:
-        f.write("\n".join(lines))
+    ]
+    finish_card(folder, lines, t["commit"], meta["deviations"])
 
 
 if __name__ == "__main__":

@@ -196,6 +196,7 @@ def main():
                     out=os.path.join(ROOT, "models", MODEL_FOLDER[kind]),
                     work=os.path.join(ROOT, "build", "train", MODEL_FOLDER[kind]))
     args = ap.parse_args()
+    args.min_points = args.points  # a batch stacks clouds of exactly N points
     args.commit = trainer.git_commit()  # the code being trained (before HEAD moves)
     # The command that regenerates this model (the card prints it): the options as given.
     args.command = trainer.retrain_command("usip", sys.argv[1:])

@@ -7,6 +7,7 @@ import sys
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, ROOT)
 
+from learned.common.card import finish_card  # noqa: E402
 from learned.usip.card import read_meta  # noqa: E402
 from learned.usip_desc.model import UsipDescriptor  # noqa: E402
 
@@ -89,13 +90,8 @@ def write_card(folder, name):
         f"compares them on one detector): share of the repeatable keypoints (a keypoint of X' "
         f"within ρ) whose nearest descriptor in X' is that keypoint: {first['match']:.3f} "
         f"untrained → {last['match']:.3f}.",
-        "- Loss curve: ![loss](loss.png)",
-        f"- Trained at commit `{t['commit']}`.",
-        "",
-        "## Deviations from the paper",
-    ] + [f"- {x}" for x in meta["deviations"]] + [""]
-    with open(os.path.join(folder, "README.md"), "w") as f:
-        f.write("\n".join(lines))
+    ]
+    finish_card(folder, lines, t["commit"], meta["deviations"])
 
 
 if __name__ == "__main__":

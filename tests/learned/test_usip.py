@@ -182,12 +182,13 @@ class Features(unittest.TestCase):
         self.assertGreaterEqual((angle[~undefined] < 1e-3).mean(), 0.995)
 
 
-def lidar_street_seeds(manifest):
-    """The lidar_street layout seeds a manifest's datasets use (default 1)."""
+def lidar_street_seeds(manifest, generators=("lidar_street", "room_scan")):
+    """The layout seeds of a manifest's lidar_street and room_scan datasets (default 1)."""
     with open(manifest) as f:
         m = json.load(f)
-    return [d.get("params", {}).get("layout_seed", 1) for d in m.get("datasets", [])
-            if d.get("generator") == "lidar_street"]
+    entries = m.get("datasets", []) + ([m["dataset"]] if "dataset" in m else [])
+    return [d.get("params", {}).get("layout_seed", 1) for d in entries
+            if d.get("generator") in generators]
 
 
 class Split(unittest.TestCase):
@@ -202,6 +203,27 @@ class Split(unittest.TestCase):
                 self.assertNotIn(seed, data.RESERVED_SEEDS, f"{path} evaluates on a "
                                  f"lidar_street layout seed reserved for training ({seed})")
 
+    def test_training_rooms_hold_training_meshes_only(self):
+        from learned.upsampling.data import TRAIN_MESHES
+        from learned.usip import data
+        for seed in data.TRAIN_SEEDS + data.VALIDATION_SEEDS:
+            meshes = data.room_objects(seed).split(",")
+            self.assertEqual(len(meshes), 4)
+            self.assertTrue(set(meshes) <= set(TRAIN_MESHES), meshes)
+
+    def test_the_object_kind_refuses_an_evaluated_mesh(self):
+        import argparse
+        from learned.common import trainer
+        args = argparse.Namespace(kind="objects", train_seeds="bunny00,anchor", val_seeds="",
+                                  pcbench=PCBENCH)
+        with self.assertRaises(SystemExit) as e:
+            trainer.data_groups(args)
+        self.assertIn("bunny00", str(e.exception))
+        args.train_seeds = ""
+        train, val = trainer.data_groups(args)
+        self.assertGreater(len(train), 20)
+        self.assertFalse(set(train) & set(val))
+
     def test_the_check_sees_a_reserved_seed(self):
         from learned.usip import data
         with tempfile.NamedTemporaryFile("w", suffix=".json") as f:
@@ -212,6 +234,37 @@ class Split(unittest.TestCase):
 
 
 class Training(unittest.TestCase):
+    def test_tiny_room_and_object_runs_lower_the_loss(self):
+        """The room and object kinds (room_scan of reserved layouts, object_pairs samples of
+        training meshes): a tiny run lowers the validation loss and exports the kind's
+        preprocessing (its N and feature radius) and length scale."""
+        import torch
+        for kind, groups, val, n in (("room", "9001", "9009", 2048),
+                                     ("objects", "3torus,anchor", "handle", 1024)):
+            with self.subTest(kind=kind), tempfile.TemporaryDirectory() as work:
+                out = os.path.join(work, "model")
+                r = subprocess.run(
+                    [sys.executable, os.path.join(ROOT, "learned", "usip", "train.py"),
+                     "--pcbench", PCBENCH, "--kind", kind, "--work", work, "--out", out,
+                     "--scans", "2", "--val-scans", "1", "--train-seeds", groups, "--val-seeds",
+                     val, "--points", str(n), "--nodes", "32", "--iters", "40", "--val-every",
+                     "40", "--val-pairs", "8", "--threads", "1"],
+                    capture_output=True, text=True,
+                    env=dict(os.environ, OMP_WAIT_POLICY="PASSIVE"))
+                self.assertEqual(r.returncode, 0, r.stdout[-2000:] + r.stderr[-2000:])
+                with open(os.path.join(out, "history.json")) as f:
+                    h = json.load(f)
+                self.assertLess(h["val"][-1]["loss"], h["val"][0]["loss"])
+                extra = {"pcbench.json": ""}
+                torch.jit.load(os.path.join(out, "usip.pt"), _extra_files=extra)
+                meta = json.loads(extra["pcbench.json"])
+                want = {"room": (0.09, 0.1, "y"), "objects": (0.135, 0.15, "so3")}[kind]
+                self.assertEqual((meta["preprocess"]["normal_radius_m"],
+                                  meta["training"]["scale"], meta["training"]["rotation"]), want)
+                self.assertEqual(meta["training"]["dataset"]["kind"], kind)
+                with open(os.path.join(out, "README.md")) as f:
+                    self.assertIn(f"({kind} kind)", f.read())
+
     def test_a_tiny_run_lowers_the_loss_and_exports_a_model(self):
         import torch
         with tempfile.TemporaryDirectory() as work:
