@@ -5,6 +5,10 @@
 #include <string>
 #include <vector>
 
+namespace pcb {
+struct RunRecord;
+}
+
 namespace pcb::cli {
 
 /// `what`: all, methods, filters, upsamplers, detectors, descriptors, aligners, metrics or
@@ -21,7 +25,10 @@ int run(const RunArgs& args);
 /// as DIR's manifest, else of DIR/manifest.json) computed and merged; nothing new is run.
 /// `args.out` is DIR, `args.manifest` M or empty.
 int rescore(const RunArgs& args);
-int report(const std::string& dir, const std::string& formats);
+/// `pcbench report DIR`; with `records` set, the records it read (one per planned run, in plan
+/// order, "missing" stubs included) are moved there, so a caller does not read the store twice.
+int report(const std::string& dir, const std::string& formats,
+           std::vector<RunRecord>* records = nullptr);
 int compare(const std::string& dir, const std::string& baseline, const std::string& write_baseline);
 /// `non_finite`: the read policy of INPUT, "reject" or "drop".
 int apply(const std::string& method, const std::string& input, const std::string& output,

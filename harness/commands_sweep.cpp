@@ -158,7 +158,8 @@ int rescore(const RunArgs& a) {
     return sweep(a.manifest.empty() ? load_stored_plan(a.out) : load_plan(a.manifest), a, true);
 }
 
-int report(const std::string& dir, const std::string& formats) {
+int report(const std::string& dir, const std::string& formats,
+           std::vector<RunRecord>* records_out) {
     std::vector<std::string> list;
     for (size_t start = 0; start <= formats.size();) {
         const size_t comma = std::min(formats.find(',', start), formats.size());
@@ -176,7 +177,7 @@ int report(const std::string& dir, const std::string& formats) {
             throw Error("--format " + f + ": expected md, csv, tex or html");
     }
     const Plan p = load_stored_plan(dir);
-    const auto records = plan_records(p, load_records(dir));
+    auto records = plan_records(p, load_records(dir, true));
     write_runs_csv((fs::path(dir) / "runs.csv").string(), p, records);
     size_t missing = 0;
     for (const auto& r : records) missing += !r.ok();
@@ -208,6 +209,7 @@ int report(const std::string& dir, const std::string& formats) {
         std::cerr << ", " << (fs::path(dir) / "report" / "index.html").string();
     }
     std::cerr << "\n";
+    if (records_out) *records_out = std::move(records);
     return 0;
 }
 

@@ -413,7 +413,18 @@ RunSummary run_plan(const Plan& plan, const RunOptions& opt) {
     RunSummary summary;
     summary.planned = plan.runs.size();
     save_manifest(opt.out_dir, plan);
-    const auto stored = load_records(opt.out_dir, true);
+    // A shard reads only its own runs' records: with N shards of a large sweep sharing a folder,
+    // every shard reading every record would cost N times the store (the collect step reads
+    // them all once, and removes the temporary files killed writers left).
+    std::map<std::string, RunRecord> stored;
+    if (opt.shard_count > 1) {
+        std::vector<std::string> mine;
+        for (const auto& r : plan.runs)
+            if (shard_of(r.run_id, opt.shard_count) == opt.shard_index) mine.push_back(r.run_id);
+        stored = load_records_of(opt.out_dir, mine);
+    } else {
+        stored = load_records(opt.out_dir, true);
+    }
     std::vector<Job> jobs;
     for (const auto& r : plan.runs) {
         if (shard_of(r.run_id, opt.shard_count) != opt.shard_index) continue;

@@ -89,6 +89,24 @@ std::map<std::string, RunRecord> load_records(const std::string& out_dir, bool c
     return out;
 }
 
+std::map<std::string, RunRecord> load_records_of(const std::string& out_dir,
+                                                 const std::vector<std::string>& run_ids) {
+    std::map<std::string, RunRecord> out;
+    std::error_code ec;
+    for (const auto& id : run_ids) {
+        const std::string path = record_path(out_dir, id);
+        if (!fs::exists(path, ec)) continue;
+        try {
+            RunRecord r = read_record(path);
+            if (r.run_id != id) throw Error(path + ": run_id does not match the file name");
+            out.emplace(id, std::move(r));
+        } catch (const std::exception& e) {
+            std::cerr << "pcbench: ignoring unreadable record: " << e.what() << "\n";
+        }
+    }
+    return out;
+}
+
 bool stored_ok(const std::string& out_dir, const std::string& run_id) {
     const std::string path = record_path(out_dir, run_id);
     std::error_code ec;

@@ -6,6 +6,7 @@
 
 #include <map>
 #include <string>
+#include <vector>
 
 #include "harness/manifest.hpp"
 #include "harness/record.hpp"
@@ -25,6 +26,12 @@ RunRecord read_record(const std::string& path);
 /// process's write in flight); an unreadable record is reported on stderr and left out, so the
 /// run counts as missing and is run again.
 std::map<std::string, RunRecord> load_records(const std::string& out_dir, bool clean_temp = false);
+
+/// The readable records of `run_ids` only (one file each, no listing of DIR/runs): what a shard
+/// of a large sweep reads, instead of every record of the folder. Unreadable ones are reported
+/// on stderr and left out, as by load_records.
+std::map<std::string, RunRecord> load_records_of(const std::string& out_dir,
+                                                 const std::vector<std::string>& run_ids);
 
 /// Whether DIR/runs/<run_id>.json is a readable record with status ok.
 bool stored_ok(const std::string& out_dir, const std::string& run_id);

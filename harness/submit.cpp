@@ -429,9 +429,8 @@ int collect_sweep(const std::string& out_dir, const std::string& baseline) {
     if (!fs::exists(fs::path(out_dir) / "manifest.json"))
         throw Error(out_dir +
                     ": no manifest.json here; is this a folder written by `pcbench run`?");
-    cli::report(out_dir, "md,csv,tex");  // runs.csv, tables, claims, plot data
-    const Plan p = load_stored_plan(out_dir);
-    const auto records = plan_records(p, load_records(out_dir));
+    std::vector<RunRecord> records;
+    cli::report(out_dir, "md,csv,tex", &records);  // runs.csv, tables, claims, plot data
     ojson not_ok = ojson::object();
     size_t ok = 0, missing = 0;
     SubmitState state;
@@ -445,7 +444,7 @@ int collect_sweep(const std::string& out_dir, const std::string& baseline) {
         }
         missing += r.status == status::missing;
         not_ok[r.status] = not_ok.value(r.status, 0) + 1;
-        if (submitted) bad_shards.insert(shard_of(p.runs[i].run_id, state.tasks));
+        if (submitted) bad_shards.insert(shard_of(r.run_id, state.tasks));
     }
     size_t regressions = 0;
     if (!baseline.empty()) {

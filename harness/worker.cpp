@@ -127,7 +127,7 @@ int worker_main(int argc, char** argv) {
                 auto it = by_id.find(id.get<std::string>());
                 if (it == by_id.end()) continue;
                 const bool announce = std::strcmp(key, "expect") == 0;
-                if (announce == expected.count(it->first) > 0) continue;  // already so
+                if (announce == (expected.count(it->first) > 0)) continue;  // already so
                 if (announce) {
                     expect(*it->second);
                     expected.insert(it->first);
