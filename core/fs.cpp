@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cctype>
 #include <cerrno>
 #include <cstdio>
 #include <cstdlib>
@@ -20,14 +21,27 @@ namespace fs = std::filesystem;
 
 namespace {
 std::atomic<uint64_t> temp_counter{0};
+
+// This machine's name as a file-name word (letters, digits, '-' and '.' kept).
+const std::string& temp_host() {
+    static const std::string host = [] {
+        char buf[256] = {};
+        std::string h = ::gethostname(buf, sizeof buf - 1) == 0 ? buf : "host";
+        for (char& c : h)
+            if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '.')) c = '_';
+        return h.empty() ? std::string("host") : h;
+    }();
+    return host;
 }
+}  // namespace
 
 void atomic_write(const std::string& path, const std::function<void(std::ostream&)>& fill,
                   bool binary) {
     const fs::path target(path);
     std::error_code ec;
     if (target.has_parent_path()) fs::create_directories(target.parent_path(), ec);
-    const std::string tmp = path + ".tmp-" + std::to_string(::getpid()) + "-" +
+    // The host too: processes of two machines sharing a folder may have the same pid.
+    const std::string tmp = path + ".tmp-" + temp_host() + "-" + std::to_string(::getpid()) + "-" +
                             std::to_string(temp_counter.fetch_add(1));
     try {
         errno = 0;

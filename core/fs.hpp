@@ -8,9 +8,9 @@
 
 namespace pcb {
 
-/// Writes through `fill` into `<path>.tmp-<pid>-<n>` in the same folder, flushes, and renames it
-/// to `path`. Creates parent folders. Throws pcb::Error naming `path` on any failure and removes
-/// the temporary file.
+/// Writes through `fill` into `<path>.tmp-<host>-<pid>-<n>` in the same folder, flushes, and
+/// renames it to `path`. Creates parent folders. Throws pcb::Error naming `path` on any failure and
+/// removes the temporary file.
 void atomic_write(const std::string& path, const std::function<void(std::ostream&)>& fill,
                   bool binary = false);
 

@@ -133,7 +133,7 @@ int main(int argc, char** argv) {
     submit->add_flag("--wait", sub.wait,
                      "block until the collect job ends; exit with its verdict (0 ok, 1 otherwise)");
 
-    std::string collect_dir, collect_baseline;
+    std::string collect_dir, collect_baseline, collect_job;
     auto* collect = app.add_subcommand(
         "collect",
         "after the shards of a sweep (submit, --shard): runs.csv, tables, claims and plot data "
@@ -141,6 +141,9 @@ int main(int argc, char** argv) {
         "ok and nothing regressed");
     collect->add_option("DIR", collect_dir, "results folder")->required();
     collect->add_option("--baseline", collect_baseline, "baseline JSON to compare against");
+    collect->add_option("--job", collect_job,
+                        "the Slurm job id the verdict records (submit's collect job passes its "
+                        "own; --wait checks it)");
 
     std::string dir, formats = "md,csv,tex";
     auto* report = app.add_subcommand(
@@ -238,7 +241,7 @@ int main(int argc, char** argv) {
         if (*run) return pcb::cli::run(run_args);
         if (*rescore) return pcb::cli::rescore(rescore_args);
         if (*submit) return pcb::submit(sub);
-        if (*collect) return pcb::collect_sweep(collect_dir, collect_baseline);
+        if (*collect) return pcb::collect_sweep(collect_dir, collect_baseline, collect_job);
         if (*report) return pcb::cli::report(dir, formats);
         if (*report_index) {
             pcb::write_reports_index(reports_dir);

@@ -1,5 +1,6 @@
 #include "harness/submit.hpp"
 
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -47,6 +48,7 @@ bool read_submit_state(const std::string& out_dir, SubmitState& state) {
                     "\"manifest\" path)");
     state.tasks = j["tasks"].get<int>();
     state.manifest = j["manifest"].get<std::string>();
+    state.baseline = j.value("baseline", std::string());
     state.submissions.clear();
     if (j.contains("submissions") && j["submissions"].is_array())
         for (const auto& s : j["submissions"]) state.submissions.push_back(s);
@@ -54,7 +56,7 @@ bool read_submit_state(const std::string& out_dir, SubmitState& state) {
 }
 
 void write_submit_state(const std::string& out_dir, const SubmitState& state) {
-    ojson j = {{"tasks", state.tasks}, {"manifest", state.manifest}};
+    ojson j = {{"tasks", state.tasks}, {"manifest", state.manifest}, {"baseline", state.baseline}};
     j["submissions"] = ojson::array();
     for (const auto& s : state.submissions) j["submissions"].push_back(s);
     atomic_write_string(submit_state_path(out_dir), j.dump(2) + "\n");
@@ -109,6 +111,15 @@ std::string logs_dir(const SubmitOptions& opt) {
     return (fs::path(opt.out) / "slurm" / "logs").string();
 }
 
+// sbatch's --output for a log under DIR/slurm/logs: `%` of the folder doubled (sbatch reads
+// %-patterns in the whole name); passed on the command line, quoted, as #SBATCH lines are split
+// at blanks and cut at '#'.
+std::string output_arg(const SubmitOptions& opt, const std::string& pattern) {
+    std::string dir;
+    for (char c : logs_dir(opt)) dir += c == '%' ? std::string("%%") : std::string(1, c);
+    return "--output=" + dir + "/" + pattern;
+}
+
 int jobs_of(const SubmitOptions& opt) { return std::max(1, opt.cpus_per_task / opt.threads); }
 
 }  // namespace
@@ -119,9 +130,9 @@ std::string shard_script(const SubmitOptions& opt, const std::string& experiment
     s << "#!/bin/bash\n"
       << "#SBATCH --job-name=" << job_name(experiment) << "\n"
       << "#SBATCH --array=" << spec << "\n"
-      << "#SBATCH --output=" << logs_dir(opt) << "/shard-%a-job-%A.log\n"
       << "#SBATCH --cpus-per-task=" << opt.cpus_per_task << "\n"
-      << common_directives(opt)
+      << common_directives(opt) << "# Log of task I: " << logs_dir(opt)
+      << "/shard-I-job-<array job>.log (sbatch --output).\n"
       << "# Written by `pcbench submit`: one task per shard (N = " << shard_count << ") of "
       << experiment << ".\n"
       << "# Records go to the results folder; runs.csv and the tables are the collect job's.\n"
@@ -138,14 +149,15 @@ std::string collect_script(const SubmitOptions& opt, const std::string& experime
     std::ostringstream s;
     s << "#!/bin/bash\n"
       << "#SBATCH --job-name=" << job_name(experiment) << "-collect\n"
-      << "#SBATCH --output=" << logs_dir(opt) << "/collect-job-%j.log\n"
       << "#SBATCH --cpus-per-task=1\n"
-      << common_directives(opt)
+      << common_directives(opt) << "# Log: " << logs_dir(opt)
+      << "/collect-job-<job>.log (sbatch --output).\n"
       << "# Written by `pcbench submit`: after the shard tasks however they end (afterany),\n"
       << "# runs.csv, the tables, claims" << (opt.baseline.empty() ? "" : ", compare.md")
       << " and verdict.json of the results folder.\n"
       << "set -u\n"
-      << "exec " << shell_quote(opt.binary) << " collect " << shell_quote(opt.out);
+      << "exec " << shell_quote(opt.binary) << " collect " << shell_quote(opt.out)
+      << " --job \"$SLURM_JOB_ID\"";
     if (!opt.baseline.empty()) s << " --baseline " << shell_quote(opt.baseline);
     s << "\n";
     return s.str();
@@ -196,7 +208,9 @@ std::string parse_job_id(const std::string& out, const std::string& command) {
     std::string id = out.substr(0, out.find_first_of(";\n"));
     id.erase(0, id.find_first_not_of(" \t"));
     if (id.empty() || id.find_first_not_of("0123456789") != std::string::npos)
-        throw Error("sbatch printed no job id: `" + command + "` printed '" + out + "'");
+        throw Error("sbatch printed no job id: `" + command + "` printed '" + out +
+                    "'; a job may have been submitted all the same: check with squeue before "
+                    "submitting again");
     return id;
 }
 
@@ -209,26 +223,49 @@ std::string sbatch(const SubmitOptions& opt, const std::string& sbatch_exe,
     return parse_job_id(slurm_call("sbatch", cmd), cmd);
 }
 
-// The job ids of `ids` that squeue still lists (pending, running, completing...).
+// Which of `ids` squeue still lists (pending, running, completing...), with each one's state and
+// reason ("123 PENDING Priority"), one entry per listed task. The user's SQUEUE_* settings (which
+// states, users, format) are cleared for the call and only the asked ids are kept; a failing
+// squeue is asked again twice (a busy controller times out) before it is an error.
 std::vector<std::string> queued(const std::string& squeue_exe,
                                 const std::vector<std::string>& ids) {
     if (ids.empty()) return {};
     std::string list;
     for (const auto& id : ids) list += (list.empty() ? "" : ",") + id;
-    const std::string cmd = shell_quote(squeue_exe) + " -h -o %F -j " + list;
+    const std::string cmd =
+        "for v in $(env | sed -n 's/^\\(SQUEUE_[A-Za-z0-9_]*\\)=.*/\\1/p'); do unset \"$v\"; "
+        "done; " +
+        shell_quote(squeue_exe) + " -h -o '%F %T %r' -j " + list;
     ScopedTempDir tmp("pcbench_slurm_");
-    const ProcessResult r = run_shell(cmd, 120.0, tmp.file("out"), tmp.file("err"));
-    // squeue exits 1 with "Invalid job id specified" once every id has left the controller's
-    // memory (MinJobAge): none is queued then.
+    ProcessResult r;
+    for (int attempt = 0; attempt < 3; ++attempt) {
+        if (attempt > 0) std::this_thread::sleep_for(std::chrono::seconds(3));
+        r = run_shell(cmd, 120.0, tmp.file("out"), tmp.file("err"));
+        // squeue exits 1 with "Invalid job id specified" once every id has left the
+        // controller's memory (MinJobAge): none is queued then.
+        if (r.ok() || r.stderr_text.find("Invalid job id") != std::string::npos) break;
+    }
     if (!r.ok()) {
         if (r.stderr_text.find("Invalid job id") != std::string::npos) return {};
         throw Error("squeue failed: `" + cmd + "` " + describe(r) + ": " +
                     last_line(r.stderr_text));
     }
-    std::set<std::string> left;
+    const std::set<std::string> asked(ids.begin(), ids.end());
+    std::vector<std::string> left;
     std::istringstream in(r.stdout_text);
-    for (std::string id; in >> id;) left.insert(id);
-    return {left.begin(), left.end()};
+    for (std::string line; std::getline(in, line);) {
+        std::istringstream words(line);
+        std::string id;
+        if (words >> id && asked.count(id)) left.push_back(line);
+    }
+    return left;
+}
+
+// The job ids of queued() entries, each once.
+std::vector<std::string> job_ids(const std::vector<std::string>& entries) {
+    std::set<std::string> out;
+    for (const auto& e : entries) out.insert(e.substr(0, e.find(' ')));
+    return {out.begin(), out.end()};
 }
 
 std::string join(const std::vector<std::string>& v, const std::string& sep) {
@@ -237,19 +274,61 @@ std::string join(const std::vector<std::string>& v, const std::string& sep) {
     return out;
 }
 
-size_t count_ok(const Plan& p, const std::string& dir) {
-    const auto stored = load_records(dir);
-    size_t ok = 0;
-    for (const auto& r : p.runs) {
-        const auto it = stored.find(r.run_id);
-        ok += it != stored.end() && it->second.ok();
-    }
-    return ok;
+// Record files under DIR/runs (a cheap progress count: no record is read).
+size_t count_records(const std::string& dir) {
+    size_t n = 0;
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(runs_dir(dir), ec))
+        n += e.path().extension() == ".json" && !is_atomic_temp_name(e.path().filename().string());
+    return n;
 }
 
 std::string absolute(const std::string& path) {
     return fs::weakly_canonical(fs::absolute(path)).string();
 }
+
+// An #SBATCH value must be one word: sbatch splits those lines at blanks and cuts them at '#'.
+void check_directive(const char* option, const std::string& value) {
+    if (value.find_first_of(" \t\n#") != std::string::npos)
+        throw Error(std::string(option) + " '" + value +
+                    "': no blanks or '#' in an #SBATCH value (use --sbatch-arg=" + option +
+                    "=... for anything else)");
+}
+
+// DIR/slurm/submit.lock, created exclusively: one submission into a folder at a time. A lock
+// older than 10 minutes is a killed submit's and is taken over.
+class SubmitLock {
+public:
+    explicit SubmitLock(const std::string& out_dir)
+        : path_((fs::path(out_dir) / "slurm" / "submit.lock").string()) {
+        fs::create_directories(fs::path(path_).parent_path());
+        for (int attempt = 0; attempt < 2; ++attempt) {
+            const int fd = ::open(path_.c_str(), O_CREAT | O_EXCL | O_WRONLY, 0644);
+            if (fd >= 0) {
+                const std::string who = std::to_string(::getpid()) + "\n";
+                [[maybe_unused]] const ssize_t n = ::write(fd, who.data(), who.size());
+                ::close(fd);
+                return;
+            }
+            std::error_code ec;
+            const auto t = fs::last_write_time(path_, ec);
+            if (ec || fs::file_time_type::clock::now() - t < std::chrono::minutes(10)) break;
+            fs::remove(path_, ec);
+        }
+        throw Error(path_ +
+                    " exists: another `pcbench submit` into this folder is under way (if "
+                    "none is, delete the file)");
+    }
+    ~SubmitLock() {
+        std::error_code ec;
+        fs::remove(path_, ec);
+    }
+    SubmitLock(const SubmitLock&) = delete;
+    SubmitLock& operator=(const SubmitLock&) = delete;
+
+private:
+    std::string path_;
+};
 
 }  // namespace
 
@@ -260,6 +339,16 @@ int submit(SubmitOptions opt) {
         throw Error("--threads " + std::to_string(opt.threads) + " is more than --cpus-per-task " +
                     std::to_string(opt.cpus_per_task) +
                     ": a task runs --jobs (cpus-per-task / threads) runs of --threads threads");
+    check_directive("--partition", opt.partition);
+    check_directive("--account", opt.account);
+    check_directive("--time", opt.time);
+    check_directive("--mem", opt.mem);
+    for (const auto& a : opt.sbatch_args)
+        if (a == "-M" || a.rfind("-M", 0) == 0 || a.rfind("--clusters", 0) == 0 ||
+            a.rfind("--cluster", 0) == 0)
+            throw Error("--sbatch-arg " + a +
+                        ": pcbench submit works with the cluster it runs on (it asks squeue about "
+                        "its jobs there); submit from a login node of the other cluster instead");
     opt.manifest = absolute(opt.manifest);
     const Plan plan = load_plan(opt.manifest);
     if (opt.out.empty()) opt.out = "results/" + plan.name;
@@ -282,12 +371,17 @@ int submit(SubmitOptions opt) {
         if (state.manifest != opt.manifest)
             throw Error(opt.out + " holds the sweep of " + state.manifest + ", not of " +
                         opt.manifest + ": submit that manifest again, or use a new --out");
+        if (opt.baseline.empty() && !state.baseline.empty()) {
+            opt.baseline = state.baseline;  // the verdict keeps comparing against it
+            std::cerr << "pcbench submit: comparing against the baseline of the first submission, "
+                      << opt.baseline << "\n";
+        }
     } else {
         state.tasks =
             opt.tasks != 0 ? opt.tasks : static_cast<int>(std::min<size_t>(8, plan.runs.size()));
         state.manifest = opt.manifest;
     }
-    if (state.tasks < 1) throw Error("--tasks must be at least 1");
+    state.baseline = opt.baseline;
     const int n = state.tasks;
 
     const auto stored = load_records(opt.out);
@@ -303,6 +397,8 @@ int submit(SubmitOptions opt) {
     const std::string collect_file = (slurm_dir / "collect.sh").string();
     const std::string shard_text = shards.empty() ? "" : shard_script(opt, plan.name, spec, n);
     const std::string collect_text = collect_script(opt, plan.name);
+    const std::string shard_log = output_arg(opt, "shard-%a-job-%A.log");
+    const std::string collect_log = output_arg(opt, "collect-job-%j.log");
 
     if (opt.dry_run) {
         std::cout << "# pcbench submit --dry-run: " << plan.runs.size() << " runs, " << to_run
@@ -311,13 +407,19 @@ int submit(SubmitOptions opt) {
             std::cout << ", none to run: only the collect job would be submitted\n";
         else
             std::cout << ", submitting " << shards.size() << " (" << spec << ")\n";
-        std::cout << "# would write " << shard_file << " and " << collect_file
-                  << ", then run:\n#   sbatch --parsable";
-        for (const auto& a : opt.sbatch_args) std::cout << " " << shell_quote(a);
-        std::cout << " " << shard_file << "\n#   sbatch --parsable";
-        for (const auto& a : opt.sbatch_args) std::cout << " " << shell_quote(a);
-        std::cout << (shards.empty() ? "" : " --dependency=afterany:<array job>") << " "
-                  << collect_file << "\n";
+        std::cout << "# would write " << (shards.empty() ? "" : shard_file + " and ")
+                  << collect_file << ", then run:\n";
+        auto call = [&](const std::vector<std::string>& extra, const std::string& file) {
+            std::cout << "#   sbatch --parsable";
+            for (const auto& a : opt.sbatch_args) std::cout << " " << shell_quote(a);
+            for (const auto& a : extra) std::cout << " " << shell_quote(a);
+            std::cout << " " << shell_quote(file) << "\n";
+        };
+        if (!shards.empty()) call({shard_log}, shard_file);
+        call(shards.empty()
+                 ? std::vector<std::string>{collect_log}
+                 : std::vector<std::string>{collect_log, "--dependency=afterany:<array job>"},
+             collect_file);
         if (!shards.empty()) std::cout << "\n# " << shard_file << "\n" << shard_text;
         std::cout << "\n# " << collect_file << "\n" << collect_text;
         return 0;
@@ -325,19 +427,21 @@ int submit(SubmitOptions opt) {
 
     const std::string sbatch_exe = require_tool("sbatch");
     const std::string squeue_exe = require_tool("squeue");
+    const SubmitLock lock(opt.out);
     if (resubmission) {
         std::vector<std::string> earlier;
         for (const auto& s : state.submissions)
             for (const char* key : {"array_job", "collect_job"})
                 if (s.contains(key) && s[key].is_string()) earlier.push_back(s[key]);
-        const auto left = queued(squeue_exe, earlier);
+        const auto left = job_ids(queued(squeue_exe, earlier));
         if (!left.empty())
             throw Error("job(s) " + join(left, ", ") + " of an earlier submission into " + opt.out +
                         " are still queued or running (squeue -j " + join(left, ",") +
                         "): wait for them (they may complete the sweep) or scancel them, then "
                         "submit again");
-        // No task of this folder runs now, so every run claim left is a killed task's: remove
-        // them, or a claim of another host's task would hold its run for 48 h.
+        // No job of this folder runs now, so the run claims left are killed tasks' (the folder
+        // is this submission's: docs/cluster.md): remove them, or a claim of another host's task
+        // would hold its run for 48 h.
         std::error_code ec;
         size_t removed = 0;
         const fs::path claims = fs::path(opt.out) / "claims";
@@ -354,27 +458,33 @@ int submit(SubmitOptions opt) {
                    {"shards", shards},
                    {"runs", to_run},
                    {"binary", opt.binary}};
+    // Whatever was submitted is recorded before an error leaves this function.
+    auto record_entry = [&] {
+        state.submissions.push_back(entry);
+        write_submit_state(opt.out, state);
+    };
     std::string array_id;
     if (!shards.empty()) {
         atomic_write_string(shard_file, shard_text);
-        array_id = sbatch(opt, sbatch_exe, {}, shard_file);
+        array_id = sbatch(opt, sbatch_exe, {shard_log}, shard_file);
         entry["array_job"] = array_id;
     }
     atomic_write_string(collect_file, collect_text);
-    std::vector<std::string> dep;
-    if (!array_id.empty()) dep.push_back("--dependency=afterany:" + array_id);
+    std::vector<std::string> extra{collect_log};
+    if (!array_id.empty()) extra.push_back("--dependency=afterany:" + array_id);
     std::string collect_id;
     try {
-        collect_id = sbatch(opt, sbatch_exe, dep, collect_file);
+        collect_id = sbatch(opt, sbatch_exe, extra, collect_file);
     } catch (const Error& e) {
-        state.submissions.push_back(entry);
-        write_submit_state(opt.out, state);
-        throw Error(std::string(e.what()) + " (the array job " + array_id +
-                    " was submitted; `pcbench collect " + opt.out + "` after it ends)");
+        record_entry();
+        throw Error(std::string(e.what()) +
+                    (array_id.empty()
+                         ? std::string()
+                         : " (the array job " + array_id + " was submitted; `pcbench collect " +
+                               opt.out + "` after it ends)"));
     }
     entry["collect_job"] = collect_id;
-    state.submissions.push_back(entry);
-    write_submit_state(opt.out, state);
+    record_entry();
 
     if (shards.empty())
         std::cout << "pcbench submit: every run of " << plan.name << " is stored ok; collect job "
@@ -392,19 +502,35 @@ int submit(SubmitOptions opt) {
         return 0;
     }
 
-    // --wait: poll squeue (sbatch --wait polls at 2, 10, 42 s, then every 32 s).
+    // --wait: poll squeue (sbatch --wait polls at 2, 10, 42 s, then every 32 s), with a progress
+    // line every 30 s: records written, and what Slurm says of the jobs.
     auto last_note = std::chrono::steady_clock::now();
     const auto started = last_note;
-    while (!queued(squeue_exe, {collect_id}).empty()) {
-        std::this_thread::sleep_for(std::chrono::duration<double>(opt.poll_s));
+    std::vector<std::string> mine{collect_id};
+    if (!array_id.empty()) mine.push_back(array_id);
+    for (;;) {
+        const auto left = queued(squeue_exe, mine);
+        bool collect_left = false;
+        for (const auto& e : left) collect_left |= e.substr(0, e.find(' ')) == collect_id;
+        if (!collect_left) break;
         const auto now = std::chrono::steady_clock::now();
         if (now - last_note > std::chrono::seconds(30)) {
             last_note = now;
-            std::cerr << "pcbench submit: waiting for collect job " << collect_id << ": "
-                      << count_ok(plan, opt.out) << "/" << plan.runs.size() << " runs ok after "
+            std::map<std::string, size_t> states;  // "array PENDING (Priority)" -> tasks
+            for (const auto& e : left) {
+                std::istringstream w(e);
+                std::string id, st, reason;
+                w >> id >> st >> reason;
+                states[(id == collect_id ? "collect " : "tasks ") + st +
+                       (reason.empty() || reason == "None" ? "" : " (" + reason + ")")]++;
+            }
+            std::cerr << "pcbench submit: waiting for collect job " << collect_id << " after "
                       << std::chrono::duration_cast<std::chrono::seconds>(now - started).count()
-                      << " s\n";
+                      << " s: " << count_records(opt.out) << "/" << plan.runs.size() << " records;";
+            for (const auto& [what, count] : states) std::cerr << " " << count << " " << what;
+            std::cerr << "\n";
         }
+        std::this_thread::sleep_for(std::chrono::duration<double>(opt.poll_s));
     }
     const std::string verdict_path = (fs::path(opt.out) / "verdict.json").string();
     ojson v;
@@ -425,7 +551,7 @@ int submit(SubmitOptions opt) {
     return v.value("verdict", std::string()) == "ok" ? 0 : 1;
 }
 
-int collect_sweep(const std::string& out_dir, const std::string& baseline) {
+int collect_sweep(const std::string& out_dir, const std::string& baseline, const std::string& job) {
     if (!fs::exists(fs::path(out_dir) / "manifest.json"))
         throw Error(out_dir +
                     ": no manifest.json here; is this a folder written by `pcbench run`?");
@@ -452,11 +578,13 @@ int collect_sweep(const std::string& out_dir, const std::string& baseline) {
         regressions = res.regressions;
         atomic_write_string((fs::path(out_dir) / "compare.md").string(), res.markdown);
         std::cout << res.markdown;
+    } else {
+        std::error_code ec;  // an earlier compare.md would speak for other records
+        fs::remove(fs::path(out_dir) / "compare.md", ec);
     }
     const char* verdict = ok == records.size() ? (regressions > 0 ? "regressions" : "ok")
                           : missing == records.size() - ok ? "incomplete"
                                                            : "failed";
-    const char* job = std::getenv("SLURM_JOB_ID");
     ojson v = {{"verdict", verdict},
                {"planned", records.size()},
                {"ok", ok},
@@ -464,7 +592,7 @@ int collect_sweep(const std::string& out_dir, const std::string& baseline) {
                {"missing", missing},
                {"regressions", regressions},
                {"baseline", baseline.empty() ? ojson(nullptr) : ojson(baseline)},
-               {"job", job ? ojson(std::string(job)) : ojson(nullptr)},
+               {"job", job.empty() ? ojson(nullptr) : ojson(job)},
                {"written_at", utc_now_iso()}};
     if (submitted) {
         v["shards"] = state.tasks;

@@ -39,7 +39,8 @@ struct SubmitOptions {
 /// DIR/slurm/submit.json: the fixed shard count and what was submitted.
 struct SubmitState {
     int tasks = 0;
-    std::string manifest;            // absolute path of the first submission's manifest
+    std::string manifest;  // absolute path of the first submission's manifest
+    std::string baseline;  // the collect job's baseline ("" = none), kept for resubmissions
     std::vector<ojson> submissions;  // {array_job, collect_job, shards, runs, submitted_at}
 };
 
@@ -67,8 +68,10 @@ int submit(SubmitOptions opt);
 /// The collect step: runs.csv, tables (md, csv, tex), claims and plot data as `pcbench report`,
 /// with `baseline` a compare.md, then DIR/verdict.json (written last, atomically):
 /// {verdict: ok | failed | incomplete | regressions, planned, ok, not_ok {status: n},
-///  missing, regressions, shards_not_ok (of the stored N, when submitted), job (SLURM_JOB_ID or
-///  null), written_at}. Returns 0 for ok, else 1.
-int collect_sweep(const std::string& out_dir, const std::string& baseline);
+///  missing, regressions, shards_not_ok (of the stored N, when submitted), job (`job`: the
+///  collect job passes its SLURM_JOB_ID; null when empty), written_at}. Without a baseline an
+/// earlier compare.md is removed. Returns 0 for ok, else 1.
+int collect_sweep(const std::string& out_dir, const std::string& baseline,
+                  const std::string& job = "");
 
 }  // namespace pcb

@@ -78,7 +78,9 @@ TEST(Submit, ScriptsHoldAbsolutePathsTheShardAndTheOptions) {
     const std::string s = pcb::shard_script(o, "my exp", "1,3", 4);
     EXPECT_NE(s.find("#SBATCH --array=1,3\n"), std::string::npos) << s;
     EXPECT_NE(s.find("#SBATCH --job-name=pcbench-my_exp\n"), std::string::npos) << s;
-    EXPECT_NE(s.find("#SBATCH --output=/scratch/res/slurm/logs/shard-%a-job-%A.log\n"),
+    // The log goes on sbatch's command line (#SBATCH lines split at blanks), not here.
+    EXPECT_EQ(s.find("#SBATCH --output"), std::string::npos) << s;
+    EXPECT_NE(s.find("# Log of task I: /scratch/res/slurm/logs/shard-I-job-<array job>.log"),
               std::string::npos)
         << s;
     for (const char* line :
@@ -91,10 +93,8 @@ TEST(Submit, ScriptsHoldAbsolutePathsTheShardAndTheOptions) {
               std::string::npos)
         << s;
     const std::string c = pcb::collect_script(o, "my exp");
-    EXPECT_NE(c.find("exec '/opt/pcbench' collect '/scratch/res' --baseline '/data/base.json'\n"),
-              std::string::npos)
-        << c;
-    EXPECT_NE(c.find("#SBATCH --output=/scratch/res/slurm/logs/collect-job-%j.log\n"),
+    EXPECT_NE(c.find("exec '/opt/pcbench' collect '/scratch/res' --job \"$SLURM_JOB_ID\" "
+                     "--baseline '/data/base.json'\n"),
               std::string::npos)
         << c;
     EXPECT_EQ(c.find("--array"), std::string::npos) << c;
@@ -107,8 +107,11 @@ protected:
         bin_ = path("bin");
         fs::create_directories(bin_);
         // A stand-in sbatch: logs its arguments, prints the next job id, and runs the script at
-        // once (each array task with SLURM_ARRAY_TASK_ID, the collect job with SLURM_JOB_ID);
-        // refuses when $dir/refuse exists. squeue lists the ids in $dir/queued.
+        // once (each array task with SLURM_ARRAY_TASK_ID, the collect job with SLURM_JOB_ID,
+        // unless $dir/skip_collect exists); refuses when $dir/refuse exists. The stand-in squeue
+        // lists each asked id that $dir/queued holds as "ID COUNT", COUNT more times, and, as a
+        // real one does once every asked job has left the controller, fails with "Invalid job
+        // id specified" when $dir/purged exists.
         write_script("sbatch", R"(#!/bin/sh
 d=")" + path("") + R"("
 echo "$*" >> "$d/sbatch.log"
@@ -121,12 +124,25 @@ if [ -n "$spec" ]; then
     case $part in *-*) list=$(seq "${part%-*}" "${part#*-}");; *) list=$part;; esac
     for i in $list; do SLURM_ARRAY_TASK_ID=$i bash "$script" >> "$d/tasks.log" 2>&1; done
   done
-else
+elif [ ! -e "$d/skip_collect" ]; then
   SLURM_JOB_ID=$n bash "$script" >> "$d/collect.log" 2>&1
 fi
 echo "$n"
 )");
-        write_script("squeue", "#!/bin/sh\ncat '" + path("queued") + "' 2>/dev/null; exit 0\n");
+        write_script("squeue", R"(#!/bin/sh
+d=")" + path("") + R"("
+echo "$*" >> "$d/squeue.log"
+if [ -e "$d/purged" ]; then echo "slurm_load_jobs error: Invalid job id specified" >&2; exit 1; fi
+ids=""
+while [ $# -gt 0 ]; do case $1 in -j) ids=$2; shift;; esac; shift; done
+[ -e "$d/queued" ] || exit 0
+: > "$d/queued.new"
+while read -r id count; do
+  case ",$ids," in *",$id,"*) if [ "$count" -gt 0 ]; then echo "$id PENDING Priority"; count=$((count-1)); fi;; esac
+  echo "$id $count" >> "$d/queued.new"
+done < "$d/queued"
+mv "$d/queued.new" "$d/queued"
+)");
     }
     void write_script(const std::string& name, const std::string& text) {
         const std::string file = bin_ + "/" + name;
@@ -172,17 +188,25 @@ void expect_same_metrics(const std::string& a, const std::string& b) {
 }  // namespace
 
 TEST_F(SubmitCli, SubmitsTheArrayAndTheCollectJobAndResubmitsOnlyWhatIsLeft) {
-    const std::string out = path("res");
+    // A folder name with a blank and a '%' (sbatch's pattern character): the logs' --output
+    // goes on the command line with the '%' doubled.
+    const std::string out = path("res dir%1");
+    // squeue lists the collect job (102) for two polls: --wait polls on until it is gone.
+    pcb::test::write_text(path("queued"), "102 2\n");
     CommandResult r = cli({"submit", kQuickstart, "--out", out, "--tasks", "4", "--wait",
                            "--sbatch-arg=--qos=test", "--time", "5:00"});
     ASSERT_EQ(r.status, 0) << r.output;
     EXPECT_NE(r.out.find("verdict ok: 15/15 runs ok"), std::string::npos) << r.output;
+    EXPECT_EQ(read_bytes(path("queued")), "102 0\n");
     const std::string calls = read_bytes(path("sbatch.log"));
-    EXPECT_NE(calls.find("--parsable --qos=test " + out + "/slurm/shards.sh"), std::string::npos)
+    const std::string logs = path("res dir%%1") + "/slurm/logs/";
+    EXPECT_NE(calls.find("--parsable --qos=test --output=" + logs + "shard-%a-job-%A.log " + out +
+                         "/slurm/shards.sh"),
+              std::string::npos)
         << calls;
-    EXPECT_NE(
-        calls.find("--parsable --qos=test --dependency=afterany:101 " + out + "/slurm/collect.sh"),
-        std::string::npos)
+    EXPECT_NE(calls.find("--output=" + logs + "collect-job-%j.log"), std::string::npos) << calls;
+    EXPECT_NE(calls.find("--dependency=afterany:101 " + out + "/slurm/collect.sh"),
+              std::string::npos)
         << calls;
     const ojson v = read_json(out + "/verdict.json");
     EXPECT_EQ(v["verdict"], "ok");
@@ -262,10 +286,26 @@ TEST_F(SubmitCli, ClearErrorsForNoSbatchARefusalAndJobsStillQueued) {
     ASSERT_EQ(r.status, 0) << r.output;
     const ojson state = read_json(out + "/slurm/submit.json");
     pcb::test::write_text(path("queued"),
-                          state["submissions"][0]["array_job"].get<std::string>() + "\n");
+                          state["submissions"][0]["array_job"].get<std::string>() + " 1\n");
     r = cli({"submit", kQuickstart, "--out", out});
     EXPECT_EQ(r.status, 1);
     EXPECT_NE(r.err.find("still queued or running"), std::string::npos) << r.output;
+    // Once Slurm has forgotten the jobs, squeue fails with "Invalid job id": none is queued.
+    pcb::test::write_text(path("purged"), "");
+    r = cli({"submit", kQuickstart, "--out", out});
+    EXPECT_EQ(r.status, 0) << r.output;
+    fs::remove(path("purged"));
+    // A collect job that never ran (cancelled): --wait finds the old verdict and says so.
+    pcb::test::write_text(path("skip_collect"), "");
+    r = cli({"submit", kQuickstart, "--out", out, "--wait"});
+    EXPECT_EQ(r.status, 1);
+    EXPECT_NE(r.err.find("ended without writing its verdict"), std::string::npos) << r.output;
+    fs::remove(path("skip_collect"));
+    // --clusters would need squeue -M: refused with what to do instead.
+    r = cli({"submit", kQuickstart, "--out", out, "--sbatch-arg=--clusters=other"});
+    EXPECT_EQ(r.status, 1);
+    EXPECT_NE(r.err.find("submit from a login node of the other cluster"), std::string::npos)
+        << r.output;
 
     // --dry-run writes nothing and calls nothing.
     const std::string fresh = path("fresh");

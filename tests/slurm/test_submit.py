@@ -136,7 +136,7 @@ def main():
     try:
         # 1. Two manifests, as arrays of 4 tasks; the CI variant against its baseline.
         quick = os.path.join(ROOT, "experiments", "quickstart.json")
-        out = os.path.join(work, "quickstart")
+        out = os.path.join(work, "quick start")  # a blank in the folder: quoted everywhere
         submit(quick, out)
         assert verdict(out)["verdict"] == "ok", verdict(out)
         assert len(submissions(out)[0]["shards"]) >= 3, submissions(out)
