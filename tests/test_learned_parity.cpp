@@ -164,7 +164,9 @@ TEST(LearnedParity, RuntimeAndPythonAgreeToOneE5) {
           std::pair{"usip_lambda_0.01/usip.pt", learned::ModelKind::detector},
           std::pair{"usip_lambda_0.1/usip.pt", learned::ModelKind::detector},
           std::pair{"usip_lambda_1/usip.pt", learned::ModelKind::detector},
-          std::pair{"usip_lambda_10/usip.pt", learned::ModelKind::detector}}) {
+          std::pair{"usip_lambda_10/usip.pt", learned::ModelKind::detector},
+          std::pair{"usip_room/usip.pt", learned::ModelKind::detector},
+          std::pair{"usip_objects/usip.pt", learned::ModelKind::detector}}) {
         const fs::path p = fs::path(repository_root()) / "models" / file;
         ASSERT_TRUE(fs::exists(p)) << p << " is a committed model";
         check_parity(p.string(), kind, real, 16384);

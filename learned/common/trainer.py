@@ -49,16 +49,17 @@ def git_commit():
         return "unknown"
 
 
-def retrain_command(name, argv):
-    """`scripts/train NAME OPTIONS` for the card: argv without --pcbench and its value (the
-    script passes the binary it built)."""
+def retrain_command(name, argv, drop=("--pcbench", "--work", "--data", "--pretrain-work")):
+    """`scripts/train NAME OPTIONS` for the card: argv without the options of `drop` and their
+    values (the binary the script passes, the scratch folders: where things go while training,
+    not what is trained)."""
     kept, skip = [], False
     for a in argv:
         if skip:
             skip = False
-        elif a == "--pcbench":
+        elif a in drop:
             skip = True
-        elif not a.startswith("--pcbench="):
+        elif not a.startswith(tuple(o + "=" for o in drop)):
             kept.append(a)
     return " ".join(["scripts/train", name] + kept)
 

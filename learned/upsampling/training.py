@@ -385,30 +385,15 @@ def export(g, name, args, history, run_info, train, val, data_s, log):
     log(f"exported {path} ({run_info['iters']} iterations, {run_info['wall_s'] / 60:.1f} min)")
 
 
-PATH_OPTIONS = ("--data", "--work", "--out", "--pretrain-work")
-
-
-def without_paths(argv):
-    """argv without the folder options (where things go, not what is trained) and their
-    values, for the card's retrain command."""
-    kept, skip = [], False
-    for a in argv:
-        if skip:
-            skip = False
-        elif a in PATH_OPTIONS:
-            skip = True
-        elif not a.startswith(tuple(o + "=" for o in PATH_OPTIONS)):
-            kept.append(a)
-    return kept
-
-
 def main(name):
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     add_args(ap, name)
     args = ap.parse_args()
     args.commit = trainer.git_commit()
-    args.command = trainer.retrain_command(name, without_paths(sys.argv[1:]))
+    # The card's command: without the folder options (the model goes to models/NAME).
+    args.command = trainer.retrain_command(
+        name, sys.argv[1:], drop=("--pcbench", "--data", "--work", "--out", "--pretrain-work"))
     log = trainer.logger(args.work)
     torch.set_num_threads(args.threads)
     train, val, data_s = load_data(args, log)

@@ -126,7 +126,9 @@ def write_card(folder):
         f"({t['wall_s'] / t['iters']:.2f} s per iteration, "
         f"{t['iters'] * t['pairs_per_batch'] / t['wall_s']:.2f} pairs/s) plus "
         + (f"{t['data_s'] / 60:.1f} min making the data" if t['data_s'] >= 30
-           else "the data from the cache of an earlier run (making it takes about 3.5 min)")
+           else "the data from the cache of an earlier run (making it takes "
+              + {"street": "about 3.5 min", "room": "about a minute",
+                 "objects": "seconds"}[kind] + ")")
         + f"; torch {meta['torch_version']}, "
         f"{t.get('threads', 2)} thread(s).",
         f"- Losses: training {sum(h['loss'] for h in head) / len(head):.3f} (first 50 "
