@@ -502,10 +502,12 @@ int submit(SubmitOptions opt) {
         return 0;
     }
 
-    // --wait: poll squeue (sbatch --wait polls at 2, 10, 42 s, then every 32 s), with a progress
+    // --wait: poll squeue (sbatch --wait polls at 2, 10, 42 s, then every 32 s) at 0.25 s, 0.5 s,
+    // 1 s, then every poll_s (2 s), with a progress
     // line every 30 s: records written, and what Slurm says of the jobs.
     auto last_note = std::chrono::steady_clock::now();
     const auto started = last_note;
+    double pause = std::min(opt.poll_s, 0.25);
     std::vector<std::string> mine{collect_id};
     if (!array_id.empty()) mine.push_back(array_id);
     for (;;) {
@@ -530,7 +532,8 @@ int submit(SubmitOptions opt) {
             for (const auto& [what, count] : states) std::cerr << " " << count << " " << what;
             std::cerr << "\n";
         }
-        std::this_thread::sleep_for(std::chrono::duration<double>(opt.poll_s));
+        std::this_thread::sleep_for(std::chrono::duration<double>(pause));
+        pause = std::min(opt.poll_s, 2 * pause);  // 0.25 s at first: short sweeps end early
     }
     const std::string verdict_path = (fs::path(opt.out) / "verdict.json").string();
     ojson v;

@@ -2,8 +2,9 @@
 # What a sweep costs per run and per task: benchmarks/scale/scale_1000.json (1000 runs of a few
 # milliseconds) run locally (1 process, --jobs 1 and 2) and through `pcbench submit` as arrays of
 # 1, 2 and 4 tasks on the one-node Slurm of scripts/slurm-local (root only), each into a fresh
-# folder, submit to verdict (`--wait`, the collect step included). Prints one line per setting and
-# a Markdown table. usage: benchmarks/scale/slurm_scale.sh [PCBENCH] (default build/pcbench)
+# folder, submit to verdict (`--wait`, the collect step included; each $REPEAT times, default 3).
+# Prints one line per setting and a Markdown table.
+# usage: benchmarks/scale/slurm_scale.sh [PCBENCH] (default build/pcbench)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 pcbench=$(realpath "${1:-build/pcbench}")
@@ -43,9 +44,12 @@ echo "# $runs runs of $(basename "$manifest"), $(nproc) CPUs, $(date -u +%FT%TZ)
 measure "local run --jobs 1" "$pcbench" run "$manifest" --out "$work/local1" --jobs 1 --quiet
 measure "local run --jobs 2" "$pcbench" run "$manifest" --out "$work/local2" --jobs 2 --quiet
 measure "collect of $runs records" "$pcbench" collect "$work/local1"
+# Slurm launches on a ~3 s cadence here (docs/slurm.md), so each setting runs $REPEAT times.
 for n in 1 2 4; do
-    measure "submit --tasks $n --wait" "$pcbench" submit "$manifest" --out "$work/slurm$n" \
-        --tasks "$n" --wait
+    for k in $(seq "${REPEAT:-3}"); do
+        measure "submit --tasks $n --wait (#$k)" "$pcbench" submit "$manifest" \
+            --out "$work/slurm$n-$k" --tasks "$n" --wait
+    done
 done
 echo
 echo "| setting | wall s | runs/s | ms per run |"
