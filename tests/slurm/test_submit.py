@@ -148,7 +148,8 @@ def main():
                                                    "usip_repeatability.json"),
                "--cpus-per-task", "1")
         v = verdict(out)
-        assert v["verdict"] == "ok" and v["regressions"] == 0 and v["planned"] == 144, v
+        planned = len(sh(PCBENCH, "plan", "--json", ci).stdout.splitlines())
+        assert v["verdict"] == "ok" and v["regressions"] == 0 and v["planned"] == planned, v
         assert os.path.exists(os.path.join(out, "compare.md"))
         assert os.path.exists(os.path.join(out, "runs.csv"))
         same_as_local(ci, out, work)
