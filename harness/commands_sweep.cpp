@@ -142,7 +142,11 @@ int sweep(const Plan& p, const RunArgs& a, bool rescore_only) {
         const int sig = g_signal.load();
         std::cerr << "pcbench: stopped by " << (sig == SIGINT ? "SIGINT" : "SIGTERM") << ": "
                   << s.not_started << " runs not started (the runs in flight finished and are "
-                  << "stored); run the same command again to complete the sweep\n";
+                  << "stored";
+        if (s.interrupted > 0)
+            std::cerr << ", but " << s.interrupted
+                      << " that the signal stopped too, left unrecorded";
+        std::cerr << "); run the same command again to complete the sweep\n";
         return 128 + (sig == 0 ? SIGTERM : sig);
     }
     return s.failed > 0 || !collect_error.empty() ? 1 : 0;

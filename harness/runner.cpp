@@ -75,6 +75,15 @@ public:
         const Run& run = *job.run;
         bool ok = record.ok();
         std::string error = ok ? "" : record.error.value_or("");
+        if (!ok && opt_.stop && opt_.stop->load()) {
+            // A run that fails while the sweep stops on a signal was most likely stopped by it
+            // too (a batch system's scancel signals every process of the job: the programs a
+            // run started, its worker): not a result. It stays unrecorded and runs again.
+            claims_.release(run.run_id);
+            std::lock_guard<std::mutex> lock(mutex_);
+            ++summary_.interrupted;
+            return;
+        }
         try {
             write_record(opt_.out_dir, record);
         } catch (const std::exception& e) {  // e.g. disk full: this run is lost, not the sweep

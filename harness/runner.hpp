@@ -48,6 +48,7 @@ struct RunSummary {
     size_t elsewhere = 0;  // claimed by another process sharing the folder (harness/claims.hpp)
     size_t ok = 0, failed = 0;
     size_t not_started = 0;   // left when `stop` was raised
+    size_t interrupted = 0;   // failed while stopping (the signal reached them too): unrecorded
     size_t unstored = 0;      // computed, but their record could not be written (disk full, ...)
     std::string store_error;  // the first such error
     std::map<std::string, size_t> by_status;  // runs not ok, by status (failed, crashed, ...)

@@ -80,7 +80,10 @@ int worker_main(int argc, char** argv) {
     // Die with the parent (a killed `pcbench run` must not leave workers computing).
     prctl(PR_SET_PDEATHSIG, SIGKILL);
     if (getppid() == 1) return 3;
-    signal(SIGINT, SIG_IGN);  // the parent decides when to stop
+    // The parent decides when to stop: Ctrl-C, or a batch system's scancel (which signals every
+    // process of the job), lets the run in flight finish; the parent's death kills us anyway.
+    signal(SIGINT, SIG_IGN);
+    signal(SIGTERM, SIG_IGN);
     // Library output to stdout would interleave with nothing of ours: send it to stderr.
     dup2(2, 1);
     if (argc != 6) {

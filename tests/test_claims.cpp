@@ -12,8 +12,10 @@
 #include <iterator>
 #include <nlohmann/json.hpp>
 #include <regex>
+#include <sstream>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "harness/claims.hpp"
 #include "harness/provenance.hpp"
@@ -159,6 +161,62 @@ TEST(Claims, SigtermStopsCleanlyAndARerunCompletes) {
     EXPECT_EQ(again.status, 0) << again.err;
     EXPECT_EQ(count_of(again.err, "already ok,"), static_cast<int>(stored)) << again.err;
     EXPECT_EQ(test::list_files(out + "/runs").size(), 16u);
+}
+
+// Every process below `root` (from /proc's parent links), deepest last.
+std::vector<int> descendants(int root) {
+    std::vector<int> out{root};
+    for (size_t i = 0; i < out.size(); ++i)
+        for (const auto& e : fs::directory_iterator("/proc")) {
+            const std::string name = e.path().filename().string();
+            if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+            std::ifstream stat(e.path() / "stat");
+            std::string line;
+            std::getline(stat, line);
+            const size_t close = line.rfind(')');
+            if (close == std::string::npos) continue;
+            std::istringstream rest(line.substr(close + 2));
+            char state = 0;
+            int ppid = 0;
+            rest >> state >> ppid;
+            if (ppid == out[i]) out.push_back(std::stoi(name));
+        }
+    return out;
+}
+
+// A batch system's cancel (Slurm's scancel) signals every process of the job at once: pcbench,
+// its workers and the programs their runs started. The runs that die of it are not results: no
+// record says they failed or crashed; they are left to the rerun, which completes the sweep.
+TEST(Claims, SigtermToEveryProcessLeavesTheKilledRunsUnrecorded) {
+    TempDir dir;
+    const std::string manifest = dir.file("m.json");
+    write_text(manifest, sleepy_manifest(8, 1.0));
+    const std::string out = dir.file("out");
+    const int pid = test::spawn_command({PCB_CLI, "run", manifest, "--out", out, "-q", "-j", "2"},
+                                        dir.file("a.log"));
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+    while (std::chrono::steady_clock::now() < deadline &&
+           (!fs::exists(out + "/runs") || test::list_files(out + "/runs").empty()))
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the next runs' sleeps started
+    const std::vector<int> all = descendants(pid);
+    EXPECT_GT(all.size(), 2u);  // pcbench, its workers, the commands of the runs in flight
+    for (int p : all) kill(p, SIGTERM);
+    int status = 0;
+    waitpid(pid, &status, 0);
+    const std::string log = text_of(dir.file("a.log"));
+    ASSERT_TRUE(WIFEXITED(status)) << log;
+    EXPECT_EQ(WEXITSTATUS(status), 143) << log;
+    const auto files = test::list_files(out + "/runs");
+    EXPECT_LT(files.size(), 8u) << log;
+    for (const auto& f : files) {
+        const std::string rec = text_of(out + "/runs/" + f);
+        EXPECT_NE(rec.find("\"status\": \"ok\""), std::string::npos) << f << ": " << rec;
+    }
+    EXPECT_TRUE(fs::is_empty(out + "/claims"));
+    const test::CommandResult again = test::run_command({PCB_CLI, "run", manifest, "--out", out});
+    EXPECT_EQ(again.status, 0) << again.err;
+    EXPECT_EQ(test::list_files(out + "/runs").size(), 8u);
 }
 
 }  // namespace
