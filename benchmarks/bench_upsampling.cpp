@@ -69,26 +69,17 @@ BENCHMARK(BM_mls_plane)->Args({2048, 1})->Args({2048, 2})->Unit(benchmark::kMill
 BENCHMARK(BM_mls_density)->Args({2048, 1})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_mls_dilation)->Args({2048, 1})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ear_cgal)->Args({2048, 1})->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_learned, pu_net, "pu_net")
-    ->Args({2048, 1})
-    ->Args({2048, 2})
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
-BENCHMARK_CAPTURE(BM_learned, mpu, "mpu")
-    ->Args({2048, 1})
-    ->Args({2048, 2})
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
-BENCHMARK_CAPTURE(BM_learned, pu_gan, "pu_gan")
-    ->Args({2048, 1})
-    ->Args({2048, 2})
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
-BENCHMARK_CAPTURE(BM_learned, gpu_gan, "gpu_gan")
-    ->Args({2048, 1})
-    ->Args({2048, 2})
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
+// 2048 -> 8192 at 1 and 2 threads, one benchmark per committed learned upsampler.
+const bool learned_registered = [] {
+    for (const char* name : {"pu_net", "mpu", "pu_gan", "gpu_gan"})
+        benchmark::RegisterBenchmark((std::string("BM_learned/") + name).c_str(),
+                                     [name](benchmark::State& s) { BM_learned(s, name); })
+            ->Args({2048, 1})
+            ->Args({2048, 2})
+            ->Unit(benchmark::kMillisecond)
+            ->UseRealTime();
+    return true;
+}();
 BENCHMARK_CAPTURE(BM_learned, gpu_gan_700k, "gpu_gan")
     ->Args({700000, 2})
     ->Iterations(1)

@@ -190,6 +190,12 @@ std::string require_tool(const std::string& name) {
     return exe;
 }
 
+std::string join(const std::vector<std::string>& v, const std::string& sep) {
+    std::string out;
+    for (const auto& s : v) out += (out.empty() ? "" : sep) + s;
+    return out;
+}
+
 // Runs a Slurm client command; its stdout, or an Error with its stderr.
 std::string slurm_call(const std::string& what, const std::string& command) {
     ScopedTempDir tmp("pcbench_slurm_");
@@ -230,8 +236,7 @@ std::string sbatch(const SubmitOptions& opt, const std::string& sbatch_exe,
 std::vector<std::string> queued(const std::string& squeue_exe,
                                 const std::vector<std::string>& ids) {
     if (ids.empty()) return {};
-    std::string list;
-    for (const auto& id : ids) list += (list.empty() ? "" : ",") + id;
+    const std::string list = join(ids, ",");
     const std::string cmd =
         "for v in $(env | sed -n 's/^\\(SQUEUE_[A-Za-z0-9_]*\\)=.*/\\1/p'); do unset \"$v\"; "
         "done; " +
@@ -266,12 +271,6 @@ std::vector<std::string> job_ids(const std::vector<std::string>& entries) {
     std::set<std::string> out;
     for (const auto& e : entries) out.insert(e.substr(0, e.find(' ')));
     return {out.begin(), out.end()};
-}
-
-std::string join(const std::vector<std::string>& v, const std::string& sep) {
-    std::string out;
-    for (const auto& s : v) out += (out.empty() ? "" : sep) + s;
-    return out;
 }
 
 // Record files under DIR/runs (a cheap progress count: no record is read).
