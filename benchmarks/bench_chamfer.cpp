@@ -1,7 +1,7 @@
-// Chamfer (chamfer_l1_avg) + F-score@0.01 from both directional NN distances: ours (nanoflann
-// k-d tree, metrics/cache.hpp two_way_distances) beside Open3D's ComputePointCloudDistance run
-// both ways, at equal thread counts (Open3D through OpenMP). Points: two independent uniform
-// samples of CGAL's bunny00, N vs N.
+// Chamfer (chamfer_l1_avg) + F-score@0.01 from both directional NN distances: ours (the grid of
+// kernels/common/nn_grid.hpp, metrics/cache.hpp two_way_distances) beside Open3D's
+// ComputePointCloudDistance run both ways, at equal thread counts (Open3D through OpenMP). Points:
+// two independent uniform samples of CGAL's bunny00, N vs N.
 #include <benchmark/benchmark.h>
 #include <omp.h>
 #include <open3d/geometry/PointCloud.h>

@@ -5,36 +5,20 @@
 // wall time, since the machine may be shared. BM_Normals_Pcl also reports the agreement of ours
 // with PCL's normals on the whole view: the fraction within 1e-5 rad and the largest angle.
 #include <benchmark/benchmark.h>
-#include <sys/resource.h>
 
 #include <algorithm>
 #include <cmath>
 
+#include "benchmarks/bench_util.hpp"
 #include "core/registry.hpp"
 #include "kernels/normals/normals_kernel.hpp"
 #include "methods/common/normals.hpp"
 
 namespace {
 
-const pcb::Cloud& view() {
-    static const pcb::Cloud c = [] {
-        const pcb::DatasetInfo& room = *pcb::Registry::get().dataset("room_scan");
-        const pcb::Params p = pcb::resolve_params(room.params, {{"image_scale", 1.0}}, "bench");
-        const pcb::Cloud v = room.make(p, room.items(p).front(), 1).input;
-        pcb::Cloud f = v.empty_like();  // the finite points, as both stages see them
-        for (size_t i = 0; i < v.size(); ++i)
-            if (v.points[i].allFinite()) f.push_from(v, i);
-        return f;
-    }();
-    return c;
-}
+using pcb::bench::cpu_seconds;
 
-double cpu_seconds() {
-    rusage u{};
-    getrusage(RUSAGE_SELF, &u);
-    return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
-           1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
-}
+const pcb::Cloud& view() { return pcb::bench::raw_room_view(); }
 
 std::vector<pcb::Vec3f> ours(int threads) {
     return pcb::normals::estimate(view().points, 0.1, pcb::Vec3f::Zero(), threads).normals;

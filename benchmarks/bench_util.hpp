@@ -1,11 +1,15 @@
-// Helpers shared by the benchmarks: cached area-uniform samples of CGAL's bunny00. Header-only.
+// Helpers shared by the benchmarks: cached area-uniform samples of CGAL's bunny00, the raw
+// 640x480 room_scan view, the process CPU time. Header-only.
 #pragma once
+
+#include <sys/resource.h>
 
 #include <cstdint>
 #include <map>
 #include <random>
 #include <utility>
 
+#include "core/registry.hpp"
 #include "datasets/catalogue.hpp"
 #include "datasets/sampling.hpp"
 
@@ -20,6 +24,29 @@ inline const Cloud& sample(size_t n, uint64_t seed) {
         c = sample_surface_uniform(*catalogue_mesh("bunny00"), n, rng, false);
     }
     return c;
+}
+
+/// The finite points of the raw 640x480 room_scan view 0 (~300k points), made once.
+inline const Cloud& raw_room_view() {
+    static const Cloud c = [] {
+        const DatasetInfo& room = *Registry::get().dataset("room_scan");
+        const Params p = resolve_params(room.params, {{"image_scale", 1.0}}, "bench");
+        const Cloud v = room.make(p, room.items(p).front(), 1).input;
+        Cloud f = v.empty_like();
+        for (size_t i = 0; i < v.size(); ++i)
+            if (v.points[i].allFinite()) f.push_from(v, i);
+        return f;
+    }();
+    return c;
+}
+
+/// The CPU time of the process so far (all threads), in seconds: reported beside the wall time,
+/// since the machine may be shared.
+inline double cpu_seconds() {
+    rusage u{};
+    getrusage(RUSAGE_SELF, &u);
+    return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+           1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
 }
 
 }  // namespace pcb::bench

@@ -1,9 +1,10 @@
 #include "metrics/cache.hpp"
 
+#include <exception>
 #include <thread>
 
 #include "core/error.hpp"
-#include "core/knn.hpp"
+#include "kernels/common/nn_grid.hpp"
 
 namespace pcb {
 
@@ -29,18 +30,32 @@ std::shared_ptr<const TwoWayDistances> two_way_distances(const MetricInput& in,
     if (!in.gt || in.gt->empty())
         throw Error(std::string(metric) + ": no ground-truth points G (the dataset gives none)");
     return cached(in, &MetricCache::distances, [&] {
+        // Exact NN distances from a uniform grid over each side (kernels/common/nn_grid.hpp).
         auto d = std::make_shared<TwoWayDistances>();
-        std::unique_ptr<KdTree> g_tree, p_tree;
-        if (in.threads >= 2) {  // the two indexes are independent: build them side by side
-            std::thread other([&] { g_tree = std::make_unique<KdTree>(in.gt->points); });
-            p_tree = std::make_unique<KdTree>(in.pred->points);
+        std::unique_ptr<NnGrid> g_grid, p_grid;
+        if (in.threads >= 2) {          // the two indexes are independent: build them side by side
+            std::exception_ptr failed;  // rethrown here: an exception may not leave a thread
+            std::thread other([&] {
+                try {
+                    g_grid = std::make_unique<NnGrid>(in.gt->points);
+                } catch (...) {
+                    failed = std::current_exception();
+                }
+            });
+            try {
+                p_grid = std::make_unique<NnGrid>(in.pred->points);
+            } catch (...) {
+                other.join();
+                throw;
+            }
             other.join();
+            if (failed) std::rethrow_exception(failed);
         } else {
-            g_tree = std::make_unique<KdTree>(in.gt->points);
-            p_tree = std::make_unique<KdTree>(in.pred->points);
+            g_grid = std::make_unique<NnGrid>(in.gt->points);
+            p_grid = std::make_unique<NnGrid>(in.pred->points);
         }
-        d->p_to_g = nn_distances(in.pred->points, *g_tree, in.threads, p_tree.get());
-        d->g_to_p = nn_distances(in.gt->points, *p_tree, in.threads, g_tree.get());
+        d->p_to_g = g_grid->distances(in.pred->points, in.threads);
+        d->g_to_p = p_grid->distances(in.gt->points, in.threads);
         return std::shared_ptr<const TwoWayDistances>(d);
     });
 }

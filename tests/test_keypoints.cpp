@@ -20,8 +20,8 @@
 namespace pcb {
 namespace {
 
-const std::vector<std::string> kDetectors = {"harris3d", "iss",    "iss_open3d",
-                                             "random",   "sift3d", "uniform"};
+const std::vector<std::string> kDetectors = {"harris3d", "harris3d_pcl", "iss",    "iss_open3d",
+                                             "random",   "sift3d",       "uniform"};
 
 Keypoints run(const std::string& name, const json& params, const Cloud& in, int threads = 1,
               uint64_t seed = 7) {
@@ -88,14 +88,23 @@ bool same(const Keypoints& a, const Keypoints& b) {
 // Normals estimated over normal_radius_m blend across the edges, which pulls the response peak
 // inwards by about half the radius: radius 0.05 m keeps every corner's keypoint within 0.05 m.
 // (noble and lowe equal harris here: unit normals make tr C = 1.)
+void finds_every_corner_of_a_cube(const char* method);
+
+// Both harris3d (ours) and harris3d_pcl (PCL's).
 TEST(HarrisKeypoints, FindsEveryCornerOfACube) {
+    for (const char* method : {"harris3d", "harris3d_pcl"}) {
+        SCOPED_TRACE(method);
+        finds_every_corner_of_a_cube(method);
+    }
+}
+
+void finds_every_corner_of_a_cube(const char* method) {
     const Vec3f lo(0.3f, -0.2f, 1.5f);
     const Cloud cube = cube_surface(20000, lo, 1.f, 3);
     for (const char* response : {"harris", "noble", "lowe", "tomasi"}) {
         SCOPED_TRACE(response);
-        const Keypoints kp =
-            run("harris3d", {{"response", response}, {"radius_m", 0.05}, {"normal_radius_m", 0.05}},
-                cube);
+        const Keypoints kp = run(
+            method, {{"response", response}, {"radius_m", 0.05}, {"normal_radius_m", 0.05}}, cube);
         ASSERT_GE(kp.size(), 8u);
         for (int corner = 0; corner < 8; ++corner) {
             const Vec3f c = lo + Vec3f(corner & 1, (corner >> 1) & 1, (corner >> 2) & 1);
@@ -119,7 +128,7 @@ TEST(HarrisKeypoints, FindsEveryCornerOfACube) {
         n[axis] = q[axis] > 0.5f ? 1.f : -1.f;
         with_normals.normals.push_back(n);
     }
-    const Keypoints kp = run("harris3d", json::object(), with_normals);
+    const Keypoints kp = run(method, json::object(), with_normals);
     for (int corner = 0; corner < 8; ++corner)
         EXPECT_LT(nearest(lo + Vec3f(corner & 1, (corner >> 1) & 1, (corner >> 2) & 1), kp.points),
                   0.05);
@@ -128,11 +137,13 @@ TEST(HarrisKeypoints, FindsEveryCornerOfACube) {
 TEST(HarrisKeypoints, RefineMovesCornersOffTheInputAndDropsTheIndex) {
     const Vec3f lo(0.f, 0.f, 2.f);
     const Cloud cube = cube_surface(20000, lo, 1.f, 5);
-    const Keypoints kp = run("harris3d", {{"refine", true}}, cube);
+    const Keypoints kp = run("harris3d_pcl", {{"refine", true}}, cube);
     ASSERT_FALSE(kp.points.empty());
     for (const auto s : kp.source_index) EXPECT_EQ(s, -1);
     EXPECT_LT(nearest(lo, kp.points), 0.05);
-    EXPECT_THROW(run("harris3d", {{"refine", true}, {"non_max_suppression", false}}, cube), Error);
+    EXPECT_THROW(run("harris3d_pcl", {{"refine", true}, {"non_max_suppression", false}}, cube),
+                 Error);
+    EXPECT_THROW(run("harris3d", {{"refine", true}}, cube), ManifestError);  // PCL's only
 }
 
 TEST(IssKeypoints, PclAndOpen3dAgreeOnACube) {
@@ -357,9 +368,10 @@ TEST(Detectors, DoNotDependOnThreads) {
         EXPECT_TRUE(same(one, run(name, json::object(), cube, 2)));
         EXPECT_TRUE(same(one, run(name, json::object(), cube, 4)));
     }
-    for (const char* response : {"noble", "tomasi", "curvature"})
-        EXPECT_TRUE(same(run("harris3d", {{"response", response}}, cube, 1),
-                         run("harris3d", {{"response", response}}, cube, 3)));
+    for (const char* method : {"harris3d", "harris3d_pcl"})
+        for (const char* response : {"noble", "tomasi", "curvature"})
+            EXPECT_TRUE(same(run(method, {{"response", response}}, cube, 1),
+                             run(method, {{"response", response}}, cube, 3)));
 }
 
 TEST(Detectors, ErrorsNameTheMethod) {

@@ -241,7 +241,9 @@ TEST(NormalsKernel, CollinearPoints) {
         const Twin t = twin(pts, i, 0.1, Vec3f::Zero());
         ASSERT_GE(t.neighbours, 3u);
         EXPECT_LT(t.l[1] / (t.l[0] + t.l[1] + t.l[2]), 1e-6);  // the twin sees a line
-        if (out.normals[i].allFinite()) EXPECT_NEAR(out.normals[i].norm(), 1.0f, 1e-5f);
+        if (out.normals[i].allFinite()) {
+            EXPECT_NEAR(out.normals[i].norm(), 1.0f, 1e-5f);
+        }
         EXPECT_LT(out.curvature[i], 1e-4f);
     }
 }

@@ -9,7 +9,6 @@
 // in a process-wide memo and each is computed once for every run that describes that surface
 // (every detector's keypoints on one view). The result is the same with or without the memo, and
 // does not depend on threads (integer bin counts).
-#include <cstring>
 #include <memory>
 #include <string>
 
@@ -17,35 +16,11 @@
 #include "core/memo.hpp"
 #include "core/registry.hpp"
 #include "kernels/fpfh/fpfh_kernel.hpp"
+#include "methods/common/surface_key.hpp"
 #include "methods/descriptors/describe_util.hpp"
 
 namespace pcb {
 namespace {
-
-// 128 bits over the bytes of the surface (two multiply-rotate lanes over 64-bit words): the memo
-// key. Not cryptographic; the inputs are not adversarial.
-std::string surface_key(const std::vector<Vec3f>& pts, const std::vector<Vec3f>& nrm, double r) {
-    uint64_t h1 = 0x9e3779b97f4a7c15ull, h2 = 0xc2b2ae3d27d4eb4full;
-    auto mix = [&](const void* data, size_t bytes) {
-        const auto* p = static_cast<const unsigned char*>(data);
-        size_t i = 0;
-        for (; i + 8 <= bytes; i += 8) {
-            uint64_t w;
-            std::memcpy(&w, p + i, 8);
-            h1 = (h1 ^ w) * 0x87c37b91114253d5ull;
-            h1 = (h1 << 31) | (h1 >> 33);
-            h2 = (h2 + w) * 0x4cf5ad432745937full;
-            h2 ^= h2 >> 29;
-        }
-        for (; i < bytes; ++i) h1 = (h1 ^ p[i]) * 0x100000001b3ull, h2 = (h2 + p[i]) * 31;
-    };
-    const uint64_t n = pts.size();
-    mix(&n, sizeof n);
-    mix(&r, sizeof r);
-    mix(pts.data(), pts.size() * sizeof(Vec3f));
-    mix(nrm.data(), nrm.size() * sizeof(Vec3f));
-    return std::to_string(h1) + ":" + std::to_string(h2) + ":" + std::to_string(n);
-}
 
 using TablePtr = std::shared_ptr<fpfh::SpfhTable>;
 

@@ -1,157 +1,96 @@
-// harris3d: PCL 1.13 HarrisKeypoint3D<PointXYZ, PointXYZI, Normal>. At each point the covariance
-// C of the unit normals within radius_m (non-finite normals skipped) gives the response, PCL's
-// formulas (impl/harris_3d.hpp): harris = 0.04 + det C - 0.04 tr(C)^2 (PCL's k = 0.04, with its
-// constant offset), noble = det C / tr C, lowe = det C / tr(C)^2, tomasi = smallest eigenvalue
-// of C, curvature = the surface variation l0 / (l0 + l1 + l2) of the point covariance over
-// normal_radius_m. All are unitless; a cube corner (three orthogonal faces) scores high, planes
-// and ridges ~0.
+// harris3d: our Harris3D kernel (kernels/harris/harris_kernel.hpp), PCL 1.13's definition
+// (HarrisKeypoint3D): at each point the covariance C of the unit normals within radius_m
+// (non-finite normals skipped) gives the response, PCL's formulas: harris = 0.04 + det C -
+// 0.04 tr(C)^2 (PCL's k = 0.04, with its constant offset), noble = det C / tr C, lowe = det C /
+// tr(C)^2, tomasi = smallest eigenvalue of C, curvature = the surface variation l0 / (l0 + l1 +
+// l2) of the point covariance over normal_radius_m (our normals kernel, PCL's definition). All are
+// unitless; a cube corner (three orthogonal faces) scores high, planes and ridges ~0. PCL's own
+// is `harris3d_pcl`, the peer (it also offers `refine`); they agree to float rounding of the sums
+// (tests/test_harris_kernel.cpp, benchmarks/bench_harris.cpp).
 //
 // Normals: the cloud's own when it has them, else PCL NormalEstimationOMP over normal_radius_m
-// (methods/common/normals.hpp); curvature is always estimated (no cloud carries it).
-// non_max_suppression: PCL keeps a point whose response is >= threshold and no neighbour within
-// radius_m has a larger one (equal responses all survive). Without it PCL returns every point;
-// this adapter then applies the threshold itself, so `threshold` means the same in both modes.
-// Source index: the detected input point. refine: PCL moves each corner to the least-squares
-// intersection of its neighbours' tangent planes (up to 10 iterations); positions are then not
-// input points and source_index is -1.
-// Threads: responses are per point and the same for any thread count; PCL's suppression loop
-// appends survivors under an OpenMP critical section (order depends on threads), so the output
-// is sorted by source index (refined corners: by the index they started from).
-#include <pcl/features/normal_3d_omp.h>
-#include <pcl/keypoints/harris_3d.h>
-
-#include <algorithm>
+// (methods/common/normals.hpp), as harris3d_pcl. non_max_suppression: a point whose response is
+// >= threshold and no neighbour within radius_m has a larger one (equal responses all survive);
+// without it every point with a response >= threshold. Source index: the detected input point;
+// the output is sorted by it.
+//
+// Covariances are shared: they are a function of the surface (points + normals, bit for bit) and
+// radius_m only, so they are kept in a process-wide memo and computed once for every response
+// on one view (Harris, Noble, Tomasi and Lowe at one radius). The result is the same with or
+// without the memo and for any thread count.
 #include <cmath>
-#include <numeric>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
 
-#include "core/convert_pcl.hpp"
 #include "core/error.hpp"
+#include "core/memo.hpp"
 #include "core/registry.hpp"
+#include "kernels/harris/harris_kernel.hpp"
+#include "kernels/normals/normals_kernel.hpp"
 #include "methods/common/normals.hpp"
+#include "methods/common/surface_key.hpp"
 #include "methods/detectors/keypoint_util.hpp"
 
 namespace pcb {
 namespace {
 
-using Harris = pcl::HarrisKeypoint3D<pcl::PointXYZ, pcl::PointXYZI, pcl::Normal>;
-
-// The response names, in the order the schema lists them, and PCL's method for each.
-const std::vector<std::pair<std::string, Harris::ResponseMethod>>& responses() {
-    static const std::vector<std::pair<std::string, Harris::ResponseMethod>> r = {
-        {"harris", Harris::HARRIS},
-        {"noble", Harris::NOBLE},
-        {"lowe", Harris::LOWE},
-        {"tomasi", Harris::TOMASI},
-        {"curvature", Harris::CURVATURE}};
-    return r;
-}
-
-// The schema's choices: exactly the names responses() maps.
-std::vector<std::string> response_names() {
-    std::vector<std::string> names;
-    for (const auto& r : responses()) names.push_back(r.first);
-    return names;
-}
-
-Harris::ResponseMethod method_of(const std::string& name) {
-    for (const auto& r : responses())
-        if (r.first == name) return r.second;
-    // Unreachable through the schema (one_of(response_names())): an internal invariant.
-    throw Error("harris3d: internal error: response '" + name + "' has no PCL method");
-}
-
-// PCL normals (with curvature when asked for) for the finite part of the cloud.
-pcl::PointCloud<pcl::Normal>::Ptr pcl_normals(const Cloud& cloud,
-                                              const pcl::PointCloud<pcl::PointXYZ>::Ptr& pc,
-                                              double radius_m, bool curvature, int threads) {
-    auto out = std::make_shared<pcl::PointCloud<pcl::Normal>>();
-    if (curvature) {
-        pcl::NormalEstimationOMP<pcl::PointXYZ, pcl::Normal> ne(
-            static_cast<unsigned>(std::max(1, threads)));
-        ne.setInputCloud(pc);
-        ne.setSearchMethod(std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>());
-        ne.setRadiusSearch(radius_m);
-        ne.compute(*out);
-    } else {
-        out->resize(cloud.size());
-    }
-    const std::vector<Vec3f> normals = normals_for(cloud, NormalOptions{radius_m}, threads);
-    for (size_t i = 0; i < cloud.size(); ++i) {
-        (*out)[i].normal_x = normals[i].x();
-        (*out)[i].normal_y = normals[i].y();
-        (*out)[i].normal_z = normals[i].z();
-    }
-    return out;
+Memo<std::string, harris::Surface>& surfaces() {
+    static Memo<std::string, harris::Surface> memo(8);  // two views x two radii, pairs in flight
+    return memo;
 }
 
 struct Harris3d final : Detector {
-    Harris::ResponseMethod method;
+    std::string response;
     double radius_m, normal_radius_m, threshold;
-    bool non_max_suppression, refine;
+    bool non_max_suppression;
 
     explicit Harris3d(const Params& p)
-        : method(method_of(p.str("response"))),
+        : response(p.str("response")),
           radius_m(p.real("radius_m")),
           normal_radius_m(p.real("normal_radius_m")),
           threshold(p.real("threshold")),
-          non_max_suppression(p.boolean("non_max_suppression")),
-          refine(p.boolean("refine")) {
-        if (refine && !non_max_suppression)
-            throw Error("harris3d: refine needs non_max_suppression (PCL refines only then)");
-    }
+          non_max_suppression(p.boolean("non_max_suppression")) {}
 
     Keypoints detect(const Cloud& input, Context& ctx) const override {
         const keypoints::FinitePart part = keypoints::finite_part(input, "harris3d");
-        const auto pc = to_pcl_xyz(part.cloud);
-        Harris harris(method, static_cast<float>(radius_m), static_cast<float>(threshold));
-        harris.setInputCloud(pc);
-        harris.setNormals(
-            pcl_normals(part.cloud, pc, normal_radius_m, method == Harris::CURVATURE, ctx.threads));
-        harris.setNonMaxSupression(non_max_suppression);
-        harris.setRefine(refine);
-        harris.setNumberOfThreads(static_cast<unsigned>(std::max(1, ctx.threads)));
-        pcl::PointCloud<pcl::PointXYZI> out;
-        harris.compute(out);
-        const pcl::Indices& found = harris.getKeypointsIndices()->indices;
-        if (found.size() != out.size()) throw Error("harris3d: PCL returned mismatched indices");
-
-        std::vector<size_t> order(out.size());
-        std::iota(order.begin(), order.end(), size_t{0});
-        std::sort(order.begin(), order.end(),
-                  [&](size_t a, size_t b) { return found[a] < found[b]; });
-        Keypoints kp;
-        for (const size_t j : order) {
-            const float r = out[j].intensity;
-            if (!std::isfinite(r) || r < threshold) continue;
-            const int64_t source = part.source[static_cast<size_t>(found[j])];
-            kp.points.push_back(refine ? Vec3f(out[j].x, out[j].y, out[j].z)
-                                       : input.points[static_cast<size_t>(source)]);
-            kp.source_index.push_back(refine ? -1 : source);
-            kp.response.push_back(r);
+        const std::vector<Vec3f>& pts = part.cloud.points;
+        const std::vector<Vec3f> normals =
+            normals_for(part.cloud, NormalOptions{normal_radius_m}, ctx.threads);
+        const auto surface = surfaces().get(surface_key(pts, normals, radius_m), [&] {
+            return harris::Surface(pts, normals, radius_m, ctx.threads);
+        });
+        std::vector<float> r;
+        if (response == "curvature")
+            r = normals::estimate(pts, normal_radius_m, Vec3f::Zero(), ctx.threads).curvature;
+        else
+            r = surface->response(response == "harris"  ? harris::Response::harris
+                                  : response == "noble" ? harris::Response::noble
+                                  : response == "lowe"  ? harris::Response::lowe
+                                                        : harris::Response::tomasi);
+        const auto t = static_cast<float>(threshold);  // PCL's threshold is a float
+        std::vector<int64_t> at;
+        std::vector<float> kept;
+        const auto keep = [&](size_t i) {
+            if (!std::isfinite(r[i]) || r[i] < t) return;
+            at.push_back(part.source[i]);
+            kept.push_back(r[i]);
+        };
+        if (non_max_suppression) {
+            for (const uint32_t i : surface->local_maxima(r, t, ctx.threads)) keep(i);
+        } else {
+            for (size_t i = 0; i < pts.size(); ++i) keep(i);
         }
-        return kp;
+        return keypoints::keypoints_at(input, at, kept);
     }
 };
 
-PCB_REGISTER_DETECTOR(
-    "harris3d", Harris3d, 1,
-    "PCL HarrisKeypoint3D on the covariance of the normals within radius_m",
-    param("response", "harris", one_of(response_names()),
-          "response function (PCL's HARRIS, NOBLE, LOWE, TOMASI, CURVATURE)"),
-    param("radius_m", 0.1, positive(),
-          "neighbourhood of the normal covariance and of the "
-          "non-maximum suppression",
-          "m"),
-    param("normal_radius_m", 0.1, positive(),
-          "radius of the normal (and curvature) estimation when the cloud has no normals", "m"),
-    param("threshold", 1e-4, any(),
-          "responses below this are dropped (planes and ridges score ~0)"),
-    param("non_max_suppression", true, "keep only local maxima of the response within radius_m"),
-    param("refine", false,
-          "move corners to the tangent planes' least-squares intersection (source_index -1)"));
+const bool registered = register_method<DetectorFactory, Harris3d>(
+    "harris3d", 2,
+    "our Harris3D kernel (PCL HarrisKeypoint3D's definition, covariances shared between the "
+    "responses on one view) on the covariance of the normals within radius_m",
+    keypoints::harris_params(), __FILE__);
 
 }  // namespace
 }  // namespace pcb

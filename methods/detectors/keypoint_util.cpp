@@ -28,6 +28,20 @@ IssParams::IssParams(const Params& p)
       gamma_32(p.real("gamma_32")),
       min_neighbors(p.integer("min_neighbors")) {}
 
+std::vector<ParamSpec> harris_params() {
+    return {
+        param("response", "harris", one_of({"harris", "noble", "lowe", "tomasi", "curvature"}),
+              "response function (PCL's HARRIS, NOBLE, LOWE, TOMASI, CURVATURE)"),
+        param("radius_m", 0.1, positive(),
+              "neighbourhood of the normal covariance and of the non-maximum suppression", "m"),
+        param("normal_radius_m", 0.1, positive(),
+              "radius of the normal (and curvature) estimation when the cloud has no normals", "m"),
+        param("threshold", 1e-4, any(),
+              "responses below this are dropped (planes and ridges score ~0)"),
+        param("non_max_suppression", true,
+              "keep only local maxima of the response within radius_m")};
+}
+
 Keypoints keypoints_at(const Cloud& input, const std::vector<int64_t>& indices,
                        const std::vector<float>& response) {
     std::map<int64_t, float> best;

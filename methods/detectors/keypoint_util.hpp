@@ -29,6 +29,11 @@ struct IssParams {
     explicit IssParams(const Params& p);
 };
 
+/// The parameters harris3d (ours) and harris3d_pcl (PCL's) share, in schema order: response
+/// (harris, noble, lowe, tomasi, curvature), radius_m, normal_radius_m, threshold,
+/// non_max_suppression.
+std::vector<ParamSpec> harris_params();
+
 /// Keypoints at input points `indices` (into `input`) with `response`, sorted by index; an
 /// index given twice keeps its largest response.
 Keypoints keypoints_at(const Cloud& input, const std::vector<int64_t>& indices,
