@@ -136,7 +136,11 @@ std::vector<ParamSpec> fixed_count_params() {
                   "keypoints"),
             param("keypoint_order", "response", one_of({"response", "random"}),
                   "with keypoints > 0: the strongest responses, or a seeded random draw among the "
-                  "detections (USIP's protocol)")};
+                  "detections (USIP's protocol)"),
+            added_later(param("keypoint_padding", true,
+                              "with keypoints > 0: pad to exactly `keypoints` with seeded random "
+                              "cloud points when fewer are detected (the fixed-count protocol); "
+                              "false: at most `keypoints`, the selected detections only (a cap)"))};
 }
 
 Registry& Registry::get() {

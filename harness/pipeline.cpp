@@ -1,5 +1,6 @@
 #include "harness/pipeline.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <optional>
@@ -27,8 +28,9 @@ struct ViewState {
     }
 };
 
-// The fixed-count protocol (docs/metrics.md) on a detector's output, from its `keypoints` and
-// `keypoint_order` parameters (registry fixed_count_params()).
+// The fixed-count protocol (docs/metrics.md) on a detector's output, from its `keypoints`,
+// `keypoint_order` and `keypoint_padding` parameters (registry fixed_count_params()); without
+// padding, `keypoints` is a cap: the selection among fewer detections is all of them, in order.
 // Its counts go into `counts` by name only (the caller adds the view suffix and the stage).
 Keypoints fixed_count(const StageConfig& s, Keypoints detected, const Cloud& cloud, uint64_t seed,
                       std::vector<std::pair<std::string, double>>& counts) {
@@ -40,8 +42,10 @@ Keypoints fixed_count(const StageConfig& s, Keypoints detected, const Cloud& clo
                         " keypoints with " + std::to_string(n) +
                         " source indices or responses (expected one each, or none)");
     if (k == 0) return detected;
-    FixedCount fc = select_fixed_count(detected, cloud, static_cast<size_t>(k), seed,
-                                       s.params.str("keypoint_order") == "random");
+    size_t want = static_cast<size_t>(k);
+    if (!s.params.boolean("keypoint_padding")) want = std::min(want, detected.size());
+    FixedCount fc =
+        select_fixed_count(detected, cloud, want, seed, s.params.str("keypoint_order") == "random");
     counts.emplace_back("keypoints_padded", static_cast<double>(fc.padded));
     return std::move(fc.keypoints);
 }

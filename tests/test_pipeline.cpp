@@ -70,6 +70,36 @@ TEST(Pipeline, IssFpfhRansacRegistersLidarPairs) {
     EXPECT_GE(10 * ok, 9 * records.size()) << ok << " of " << records.size() << " pairs registered";
 }
 
+// keypoint_padding false makes `keypoints` a cap: a detector that finds fewer keeps only its own
+// detections (no random padding), one that finds more is cut to the strongest; the default pads.
+TEST(Pipeline, KeypointPaddingFalseCapsInsteadOfPadding) {
+    for (const bool pad : {true, false}) {
+        SCOPED_TRACE(pad);
+        TempDir dir;
+        std::string m = registration_manifest(R"([{"method": "ransac"}])", "");
+        // ISS with strict NMS finds a few hundred per scan: ask for more than it finds.
+        const std::string from = R"("keypoints": 256)";
+        m.replace(
+            m.find(from), from.size(),
+            std::string(R"("keypoints": 5000, "keypoint_padding": )") + (pad ? "true" : "false"));
+        const auto records = run_manifest(dir, m);
+        ASSERT_FALSE(records.empty());
+        for (const auto& [id, r] : records) {
+            ASSERT_EQ(r.status, "ok") << r.error.value_or("");
+            const ojson c = to_json(r)["counts"];
+            const double detected = c["keypoints_detected.detector"].get<double>();
+            ASSERT_LT(detected, 5000.0);
+            if (pad) {
+                EXPECT_EQ(c["keypoints.detector"], 5000);
+                EXPECT_EQ(c["keypoints_padded.detector"].get<double>(), 5000.0 - detected);
+            } else {
+                EXPECT_EQ(c["keypoints.detector"].get<double>(), detected);
+                EXPECT_EQ(c["keypoints_padded.detector"], 0);
+            }
+        }
+    }
+}
+
 // ICP after RANSAC starts from RANSAC's answer: the chain is at least as accurate on every pair
 // that RANSAC got right (ICP converges in the basin RANSAC lands in).
 TEST(Pipeline, IcpRefinesTheRansacAnswer) {
