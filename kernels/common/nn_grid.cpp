@@ -48,9 +48,9 @@ NnGrid::NnGrid(const std::vector<Vec3f>& target) {
             dims_[a] = static_cast<int64_t>(std::floor((hi[a] - lo_[a]) / h)) + 1,
             last_[a] = double(dims_[a] - 1);
     };
-    auto count_of = [&](double h, double axes) {
+    auto count_of = [&](double h, int axes) {  // cells (axes 3) or (y, z) rows (axes 2)
         double c = 1;
-        for (int a = 3 - int(axes); a < 3; ++a) c *= std::floor((hi[a] - lo_[a]) / h) + 1;
+        for (int a = 3 - axes; a < 3; ++a) c *= std::floor((hi[a] - lo_[a]) / h) + 1;
         return c;
     };
     // The cell edge: measure the occupied cells' mean count on a coarse dense grid (at most

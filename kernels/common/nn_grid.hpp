@@ -3,16 +3,17 @@
 // two_way_distances). The target's finite points are sorted by (z, y, x) cell (coordinates as
 // structure of arrays): rows of cells along x are dense, the occupied cells of a row a sorted list,
 // so a run of cells along x is one contiguous range of points and empty cells cost nothing. The
-// cell edge is chosen for about 2 points per occupied cell, measured on the points (a scan or a
-// surface sample fills few cells of its box). A query visits its cell,
+// cell edge is chosen for about 10 points per occupied cell (the fastest of 1-18 measured), on
+// the points (a scan or a surface sample fills few cells of its box). A query visits its cell,
 // then the rings of cells at Chebyshev distance 1, 2, ... around it, skipping a cell whose box lies
 // at least the best distance away, and stops when everything outside the visited block lies at
 // least that far: the distance is the exact minimum over the target of the double Euclidean
 // distance (the bounds carry a slack for the rounding of cell assignment). Queries run in the
 // order of their cells (cache), each independent, so the result does not depend on threads.
 // Why not a k-d tree (core/knn.hpp): for whole-cloud queries the grid needs no tree build and no
-// Morton sort of either cloud, and a query touches ~27 small cells; 1M vs 1M here is about 3x
-// faster than our nanoflann path (benchmarks/bench_chamfer.cpp).
+// Morton sort of either cloud (two builds of 1M points: ~0.2 s against ~0.5 s), and a query reads
+// at most 9 short ranges; Chamfer 1M vs 1M takes 0.67-0.76 s here against 0.86-1.07 s on our
+// nanoflann path (benchmarks/bench_chamfer.cpp).
 #pragma once
 
 #include <cstdint>
