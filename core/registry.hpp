@@ -54,6 +54,10 @@ struct MethodInfo {
     std::vector<ParamSpec> params;
     MethodFactory factory;
     std::string source;  // the file that registered it (__FILE__): a test checks its folder
+    /// Detectors only: the detections do not depend on Context::seed (the class declares
+    /// `static constexpr bool kSeedFree = true;`), so runs that differ only in the fixed-count
+    /// parameters share one detection per view (harness/identity.hpp detection_cache_key).
+    bool seed_free = false;
 
     StageKind kind() const { return static_cast<StageKind>(factory.index()); }
     bool is_cloud_stage() const { return chain_rank(kind()) == 0; }
@@ -229,6 +233,12 @@ std::string known_names(const Map& m) {
 /// Registers a method whose TYPE (a CloudStage, Detector, Descriptor or Aligner) has
 /// `explicit TYPE(const Params&)`; the factory alternative F fixes its kind. Detectors get
 /// fixed_count_params() appended to their own.
+template <class T, class = void>
+struct declares_seed_free : std::false_type {};
+template <class T>
+struct declares_seed_free<T, std::void_t<decltype(T::kSeedFree)>>
+    : std::bool_constant<T::kSeedFree> {};
+
 template <class F, class T>
 bool register_method(std::string name, int version, std::string doc, std::vector<ParamSpec> params,
                      std::string source) {
@@ -240,6 +250,7 @@ bool register_method(std::string name, int version, std::string doc, std::vector
                     std::move(params),
                     F{[](const Params& p) { return std::make_unique<T>(p); }},
                     std::move(source)};
+    if constexpr (std::is_same_v<F, DetectorFactory>) info.seed_free = declares_seed_free<T>::value;
     return Registry::get().add(std::move(info));
 }
 

@@ -30,6 +30,10 @@ using Upsampler = CloudStage;
 /// Keypoint detectors: every detection with its response (larger = stronger) and, when it is an
 /// input point, its source index. The harness applies the fixed-count protocol (the detector's
 /// `keypoints` and `keypoint_order` parameters) afterwards, so adapters return all they find.
+/// A detector whose detections do not depend on Context::seed declares
+/// `static constexpr bool kSeedFree = true;` in its class (MethodInfo::seed_free): the harness then
+/// detects once per view for every fixed-count setting of a sweep (`keypoints` 4 ... 512 share one
+/// call). A test runs every such detector under two seeds and asks for the same output.
 struct Detector {
     virtual ~Detector() = default;
     virtual Keypoints detect(const Cloud& cloud, Context& ctx) const = 0;

@@ -87,13 +87,24 @@ std::string stage_cache_key(uint64_t view_seed, const std::string& chain) {
     return std::to_string(view_seed) + "|" + chain;
 }
 
+std::string detection_cache_key(uint64_t view_seed, const std::string& chain_before,
+                                const StageConfig& detector) {
+    json j = stage_json(detector);
+    for (const auto& spec : fixed_count_params()) j["params"].erase(spec.name);
+    return stage_cache_key(view_seed, chain_before + "detections:" + j.dump());
+}
+
 std::vector<std::string> stage_cache_keys(const Run& run) {
     std::vector<std::string> keys;
     std::string chain;
     for (const auto& s : run.stages) {
-        chain += stage_chain_entry(s);
         if (chain_rank(s.info->kind()) > chain_rank(StageKind::detector))
             break;  // descriptors and aligners are not cached, nor anything after them
+        if (s.info->kind() == StageKind::detector && s.info->seed_free) {
+            keys.push_back(detection_cache_key(run.data_seed, chain, s));
+            keys.push_back(detection_cache_key(view_b_seed(run), chain, s));
+        }
+        chain += stage_chain_entry(s);
         keys.push_back(stage_cache_key(run.data_seed, chain));
         keys.push_back(stage_cache_key(view_b_seed(run), chain));
     }

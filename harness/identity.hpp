@@ -63,6 +63,12 @@ uint64_t aligner_seed(uint64_t seed_a, uint64_t seed_b, const std::string& chain
 
 /// The stage-cache key of a stage's output on a view: the view's data seed and the chain key.
 std::string stage_cache_key(uint64_t view_seed, const std::string& chain);
+/// The stage-cache key of a seed-free detector's detections (MethodInfo::seed_free) on a view,
+/// before the fixed-count protocol: the chain before the detector (`chain_before`) and the
+/// detector's entry without its fixed-count parameters, so every `keypoints`, `keypoint_order`
+/// and `keypoint_padding` of one detector on one view shares one detection.
+std::string detection_cache_key(uint64_t view_seed, const std::string& chain_before,
+                                const StageConfig& detector);
 /// Every key `run` may ask the stage cache for (cloud stages and detectors, views A and B).
 std::vector<std::string> stage_cache_keys(const Run& run);
 

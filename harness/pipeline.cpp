@@ -81,6 +81,7 @@ public:
 
     void stage(const StageConfig& s) {
         const auto t0 = Clock::now();
+        chain_before_ = chain_key_;
         chain_key_ += stage_chain_entry(s);
         cached_s_ = -1.0;
         try {
@@ -185,16 +186,32 @@ private:
 
     void detect(const StageConfig& s) {
         auto detector = s.info->make_detector(s.params);
+        // A seed-free detector's detections are shared by every fixed-count setting (one more
+        // cache tier, before the protocol); the record is the same either way.
+        const bool share = cache_ && s.info->seed_free && s.params.integer("keypoints") > 0;
         for (ViewState* v : views()) {
             const bool vb = v == &b_;
-            const StageCache::Ptr out = on_view(s, vb, [&] {
+            const auto detections = [&] {
                 StageOutput o;
                 Context ctx = context(vb);
                 const auto t0 = Clock::now();
-                Keypoints kp = detector->detect(v->cloud, ctx);
+                o.keypoints = detector->detect(v->cloud, ctx);
                 o.seconds = seconds_since(t0);
                 keep_counts(ctx, o);
-                o.keypoints = fixed_count(s, std::move(kp), v->cloud,
+                return o;
+            };
+            const StageCache::Ptr out = on_view(s, vb, [&] {
+                StageOutput o;
+                if (share) {
+                    const StageCache::Ptr d = cache_->get(
+                        detection_cache_key(view_seed(vb), chain_before_, s), detections);
+                    o.seconds = d->seconds;
+                    o.counts = d->counts;
+                    o.keypoints = *d->keypoints;
+                } else {
+                    o = detections();
+                }
+                o.keypoints = fixed_count(s, std::move(*o.keypoints), v->cloud,
                                           fixed_count_seed(view_seed(vb), chain_key_), o.counts);
                 return o;
             });
@@ -253,7 +270,8 @@ private:
     ViewState a_, b_;
     std::optional<Alignment> alignment_;
     uint64_t seed_b_ = 0;
-    std::string chain_key_;  // canonical JSON of the stages so far
+    std::string chain_key_;     // canonical JSON of the stages so far
+    std::string chain_before_;  // the chain key before the current stage
 };
 
 }  // namespace

@@ -374,6 +374,30 @@ TEST(Detectors, DoNotDependOnThreads) {
                              run(method, {{"response", response}}, cube, 3)));
 }
 
+// A detector that declares kSeedFree (MethodInfo::seed_free) has its detections shared by every
+// fixed-count setting of a sweep (harness/pipeline.cpp), so it must give the same detections under
+// any seed; `random` (seeded) is the control that this comparison sees a seed's use.
+TEST(Detectors, SeedFreeOnesDoNotDependOnTheSeed) {
+    const Cloud cube = cube_surface(6000, Vec3f(-0.2f, 0.1f, 1.f), 0.6f, 21);
+    std::set<std::string> seed_free;
+    for (const auto& [name, info] : Registry::get().methods())
+        if (info.kind() == StageKind::detector && info.seed_free) seed_free.insert(name);
+    const std::set<std::string> expected = {"harris3d",   "harris3d_pcl", "iss",
+                                            "iss_open3d", "sift3d",       "uniform"};
+    for (const auto& name : expected) EXPECT_TRUE(seed_free.count(name)) << name;
+    for (const auto& name : seed_free) {
+        SCOPED_TRACE(name);
+        const Keypoints a = run(name, json::object(), cube, 1, 7);
+        EXPECT_FALSE(a.points.empty()) << "a comparison of nothing";
+        EXPECT_TRUE(same(a, run(name, json::object(), cube, 1, 0x9e3779b97f4a7c15ull)));
+        EXPECT_TRUE(same(a, run(name, json::object(), cube, 2, 123)));
+    }
+    EXPECT_FALSE(Registry::get().method("random")->seed_free);
+    EXPECT_FALSE(Registry::get().method("usip")->seed_free) << "seeded N-point subset";
+    EXPECT_FALSE(
+        same(run("random", json::object(), cube, 1, 7), run("random", json::object(), cube, 1, 8)));
+}
+
 TEST(Detectors, ErrorsNameTheMethod) {
     for (const auto& name : kDetectors) {
         try {

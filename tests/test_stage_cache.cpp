@@ -49,6 +49,44 @@ PCB_REGISTER_FILTER("test_slow_jitter", SlowJitter, 1,
                     "tests only: seeded jitter that sleeps 25 ms and counts its calls (also as "
                     "lines appended to $PCB_TEST_CALL_LOG when set)");
 
+// Detectors that take 25 ms and count their calls: one seed-free (every 5th point, response z,
+// so ties are impossible), one seeded (responses drawn from the seed).
+std::atomic<int> g_seed_free_calls{0}, g_seeded_calls{0};
+Keypoints slow_detections(const Cloud& in, std::mt19937_64* rng) {
+    if (in.empty())
+        throw Error(std::string(rng ? "test_slow_seeded" : "test_slow_seed_free") +
+                    ": empty input cloud");
+    std::this_thread::sleep_for(std::chrono::milliseconds(25));
+    Keypoints kp;
+    for (size_t i = 0; i < in.size(); i += 5) {
+        kp.points.push_back(in.points[i]);
+        kp.source_index.push_back(static_cast<int64_t>(i));
+        kp.response.push_back(rng ? static_cast<float>(uniform01(*rng)) : in.points[i].z());
+    }
+    return kp;
+}
+struct SlowSeedFree final : Detector {
+    static constexpr bool kSeedFree = true;
+    explicit SlowSeedFree(const Params&) {}
+    Keypoints detect(const Cloud& in, Context& ctx) const override {
+        ++g_seed_free_calls;
+        ctx.counts["looked_at"] = static_cast<double>(in.size());
+        return slow_detections(in, nullptr);
+    }
+};
+struct SlowSeeded final : Detector {
+    explicit SlowSeeded(const Params&) {}
+    Keypoints detect(const Cloud& in, Context& ctx) const override {
+        ++g_seeded_calls;
+        auto rng = ctx.rng();
+        return slow_detections(in, &rng);
+    }
+};
+PCB_REGISTER_DETECTOR("test_slow_seed_free", SlowSeedFree, 1,
+                      "tests only: every 5th point, response z, 25 ms; declares kSeedFree");
+PCB_REGISTER_DETECTOR("test_slow_seeded", SlowSeeded, 1,
+                      "tests only: every 5th point, seeded random responses, 25 ms");
+
 StageOutput slow_output(double seconds) {
     StageOutput o;
     o.cloud.points.assign(10, Vec3f::Zero());
@@ -137,6 +175,50 @@ TEST(StageCache, OneComputationPerViewAndTheSameRecords) {
             EXPECT_EQ(got["counts"], reference[i]["counts"]) << plan.runs[i].run_id;
             EXPECT_EQ(got, reference[i]);
         }
+    }
+}
+
+// A seed-free detector swept over the fixed-count parameters detects once per view (the
+// detection tier of the cache, before the protocol); a seeded one once per view and setting (its
+// seed comes from its whole entry). Every record equals the one computed without the cache.
+TEST(StageCache, SeedFreeDetectionsAreSharedAcrossFixedCountSettings) {
+    test::TempDir dir;
+    const Plan plan = plan_in(dir, R"({"name": "fixed_counts", "seed": 4,
+      "dataset": {"generator": "lidar_street", "params": {"scans": 4, "spacing_m": 3.0},
+                  "pairs": {"gap": 1}},
+      "stages": {
+        "voxel": [{"method": "voxel_grid", "params": {"leaf_m": 0.4}}],
+        "detector": [{"method": "test_slow_seed_free"}, {"method": "test_slow_seeded"}]
+      },
+      "sweep": {"detector.keypoints": [4, 16, 5000], "detector.keypoint_order": ["response", "random"]},
+      "metrics": ["repeatability", "time_s"]})");
+    ASSERT_EQ(plan.runs.size(), 36u);  // 3 pairs x 2 detectors x 3 counts x 2 orders
+    std::vector<ojson> reference;
+    g_seed_free_calls = 0, g_seeded_calls = 0;
+    for (const auto& r : plan.runs) reference.push_back(comparable(execute_run(plan, r, 1)));
+    EXPECT_EQ(g_seed_free_calls.load(), 36) << "without the cache: two views per run";
+    EXPECT_EQ(g_seeded_calls.load(), 36);
+    bool padded = false;
+    for (const auto& r : reference) {
+        ASSERT_EQ(r["status"], "ok") << r.dump();
+        padded = padded || r["counts"].value("keypoints_padded.detector", 0.0) > 0;
+    }
+    EXPECT_TRUE(padded) << "5000 keypoints exceed the detections: padding is exercised";
+    for (int jobs : {1, 2}) {
+        SCOPED_TRACE(jobs);
+        g_seed_free_calls = 0, g_seeded_calls = 0;
+        RunOptions opt;
+        opt.out_dir = dir.file("out" + std::to_string(jobs));
+        opt.jobs = jobs;
+        opt.progress = false;
+        const RunSummary s = run_plan(plan, opt);
+        EXPECT_EQ(s.ok, 36u);
+        EXPECT_EQ(g_seed_free_calls.load(), 4) << "one per distinct scan";
+        EXPECT_EQ(g_seeded_calls.load(), 24) << "one per scan and fixed-count setting";
+        const auto stored = load_records(opt.out_dir, false);
+        for (size_t i = 0; i < plan.runs.size(); ++i)
+            EXPECT_EQ(comparable(stored.at(plan.runs[i].run_id)), reference[i])
+                << plan.runs[i].run_id;
     }
 }
 

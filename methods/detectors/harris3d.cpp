@@ -42,6 +42,7 @@ Memo<std::string, harris::Surface>& surfaces() {
 }
 
 struct Harris3d final : Detector {
+    static constexpr bool kSeedFree = true;  // no use of Context::seed
     std::string response;
     double radius_m, normal_radius_m, threshold;
     bool non_max_suppression;

@@ -82,6 +82,7 @@ pcl::PointCloud<pcl::Normal>::Ptr pcl_normals(const Cloud& cloud,
 }
 
 struct Harris3dPcl final : Detector {
+    static constexpr bool kSeedFree = true;  // no use of Context::seed
     Harris::ResponseMethod method;
     double radius_m, normal_radius_m, threshold;
     bool non_max_suppression, refine;

@@ -81,6 +81,7 @@ protected:
 };
 
 struct Iss final : Detector, keypoints::IssParams {
+    static constexpr bool kSeedFree = true;  // no use of Context::seed
     explicit Iss(const Params& p) : IssParams(p) {}
 
     Keypoints detect(const Cloud& input, Context& ctx) const override {

@@ -55,6 +55,7 @@ double saliency(const open3d::geometry::PointCloud& pc, const open3d::geometry::
 }
 
 struct IssOpen3d final : Detector, keypoints::IssParams {
+    static constexpr bool kSeedFree = true;  // no use of Context::seed
     explicit IssOpen3d(const Params& p) : IssParams(p) {}
 
     Keypoints detect(const Cloud& input, Context&) const override {

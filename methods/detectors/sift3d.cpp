@@ -56,6 +56,7 @@ float gaussian_depth(const CloudI& cloud, const pcl::Indices& nn, const std::vec
 }
 
 struct Sift3d final : Detector {
+    static constexpr bool kSeedFree = true;  // no use of Context::seed
     double min_scale_m, min_contrast_m;
     int64_t octaves, scales_per_octave;
     bool snap_to_input;

@@ -37,6 +37,7 @@ Cell cell_of(const Vec3f& p, double leaf_m) {
 }
 
 struct UniformKeypoints final : Detector {
+    static constexpr bool kSeedFree = true;  // no use of Context::seed
     double leaf_m;
     explicit UniformKeypoints(const Params& p) : leaf_m(p.real("leaf_m")) {}
 
