@@ -98,8 +98,8 @@ std::vector<std::string> stage_cache_keys(const Run& run) {
     std::vector<std::string> keys;
     std::string chain;
     for (const auto& s : run.stages) {
-        if (chain_rank(s.info->kind()) > chain_rank(StageKind::detector))
-            break;  // descriptors and aligners are not cached, nor anything after them
+        if (chain_rank(s.info->kind()) > chain_rank(StageKind::descriptor))
+            break;  // aligners are not cached, nor anything after them
         if (s.info->kind() == StageKind::detector && s.info->seed_free) {
             keys.push_back(detection_cache_key(run.data_seed, chain, s));
             keys.push_back(detection_cache_key(view_b_seed(run), chain, s));

@@ -69,7 +69,8 @@ std::string stage_cache_key(uint64_t view_seed, const std::string& chain);
 /// and `keypoint_padding` of one detector on one view shares one detection.
 std::string detection_cache_key(uint64_t view_seed, const std::string& chain_before,
                                 const StageConfig& detector);
-/// Every key `run` may ask the stage cache for (cloud stages and detectors, views A and B).
+/// Every key `run` may ask the stage cache for (cloud stages, detectors and descriptors, views A
+/// and B).
 std::vector<std::string> stage_cache_keys(const Run& run);
 
 /// Shard of a run id: its first 8 hex digits modulo N.

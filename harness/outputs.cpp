@@ -157,10 +157,19 @@ std::string encode_stage_output(const StageOutput& o) {
         put(out, static_cast<uint64_t>(bytes.size()));
         out += bytes;
     };
-    chunk(json{{"seconds", o.seconds}, {"counts", o.counts}, {"keypoints", o.keypoints.has_value()}}
-              .dump());
+    json head = {
+        {"seconds", o.seconds}, {"counts", o.counts}, {"keypoints", o.keypoints.has_value()}};
+    if (o.features)
+        head["features"] = {{"descriptor", o.features->descriptor}, {"dim", o.features->dim}};
+    chunk(head.dump());
     chunk(encode_cloud(o.cloud));
     if (o.keypoints) chunk(encode_keypoints(*o.keypoints));
+    if (o.features) {
+        std::string rows;
+        put(rows, static_cast<uint64_t>(o.features->data.size()));
+        put_array(rows, o.features->data);
+        chunk(rows);
+    }
     return out;
 }
 
@@ -176,6 +185,19 @@ StageOutput decode_stage_output(const std::string& bytes, const std::string& whe
         o.counts = head.at("counts").get<std::vector<std::pair<std::string, double>>>();
         o.cloud = decode_cloud(r.chunk(), where);
         if (head.at("keypoints").get<bool>()) o.keypoints = decode_keypoints(r.chunk(), where);
+        if (head.contains("features")) {
+            Features f;
+            f.descriptor = head["features"].at("descriptor").get<std::string>();
+            f.dim = head["features"].at("dim").get<int>();
+            const std::string rows = r.chunk();
+            Reader fr(rows, where);
+            fr.get_array(f.data, fr.get<uint64_t>());
+            fr.end();
+            if (f.dim <= 0 || f.data.size() % static_cast<size_t>(f.dim) != 0 ||
+                f.size() != (o.keypoints ? o.keypoints->size() : 0))
+                throw Error(where + ": the features do not match the keypoints");
+            o.features = std::move(f);
+        }
     } catch (const json::exception& e) {
         throw Error(where + ": " + e.what());
     }

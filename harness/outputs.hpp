@@ -42,8 +42,9 @@ std::string encode_keypoints(const Keypoints& k);
 Keypoints decode_keypoints(const std::string& bytes, const std::string& where);
 
 /// One stage-cache output (harness/stage_cache.hpp disk tier) as its file's bytes, and back:
-/// "PCBSTG1\n", then length-prefixed (uint64) chunks: a JSON head {seconds, counts, keypoints},
-/// the cloud (encode_cloud), and the keypoints (encode_keypoints) when it has them.
+/// "PCBSTG1\n", then length-prefixed (uint64) chunks: a JSON head {seconds, counts, keypoints[,
+/// features: {descriptor, dim}]}, the cloud (encode_cloud), the keypoints (encode_keypoints) when
+/// it has them, and a descriptor's rows (uint64 count, then the floats) when it has features.
 std::string encode_stage_output(const StageOutput& o);
 StageOutput decode_stage_output(const std::string& bytes, const std::string& where);
 

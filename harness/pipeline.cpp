@@ -105,8 +105,8 @@ public:
         } catch (const std::exception& e) {
             throw Error("stage '" + s.stage + "' (" + s.method + "): " + e.what());
         }
-        // A cloud stage or detector reports its own calls' time (also when the output came from
-        // the stage cache); the others the whole stage.
+        // A cloud stage, detector or descriptor reports its own calls' time (also when the output
+        // came from the stage cache); an aligner the whole stage.
         stage_time_s[s.stage] = cached_s_ >= 0.0 ? cached_s_ : seconds_since(t0);
         record_.timings_s.set(s.stage, stage_time_s[s.stage]);
     }
@@ -221,23 +221,35 @@ private:
         }
     }
 
+    // A descriptor's rows and the keypoints it kept are cached as a detector's keypoints are (a
+    // sweep over the aligner's parameters describes each view once).
     void describe(const StageConfig& s) {
         auto descriptor = s.info->make_descriptor(s.params);
         for (ViewState* v : views()) {
             const bool vb = v == &b_;
             if (!v->keypoints) throw Error("a descriptor stage needs a detector stage before it");
-            Context ctx = context(vb);
-            Features f = descriptor->describe(v->cloud, *v->keypoints, ctx);
-            copy_counts(ctx, s, vb);
-            if (f.dim <= 0 || f.data.size() != v->keypoints->size() * static_cast<size_t>(f.dim))
-                throw Error("the descriptor returned " + std::to_string(f.data.size()) +
-                            " values of dim " + std::to_string(f.dim) + " for " +
-                            std::to_string(v->keypoints->size()) + " keypoints");
-            const size_t before = v->keypoints->size();
-            drop_undefined(*v->keypoints, f);
-            record_.counts.set("keypoints_dropped" + suffix(vb) + "." + s.stage,
-                               static_cast<double>(before - v->keypoints->size()));
-            v->features = std::move(f);
+            const StageCache::Ptr out = on_view(s, vb, [&] {
+                StageOutput o;
+                Context ctx = context(vb);
+                const auto t0 = Clock::now();
+                Features f = descriptor->describe(v->cloud, *v->keypoints, ctx);
+                o.seconds = seconds_since(t0);
+                keep_counts(ctx, o);
+                if (f.dim <= 0 ||
+                    f.data.size() != v->keypoints->size() * static_cast<size_t>(f.dim))
+                    throw Error("the descriptor returned " + std::to_string(f.data.size()) +
+                                " values of dim " + std::to_string(f.dim) + " for " +
+                                std::to_string(v->keypoints->size()) + " keypoints");
+                Keypoints kept = *v->keypoints;
+                drop_undefined(kept, f);
+                o.counts.emplace_back("keypoints_dropped",
+                                      static_cast<double>(v->keypoints->size() - kept.size()));
+                o.keypoints = std::move(kept);
+                o.features = std::move(f);
+                return o;
+            });
+            v->keypoints = *out->keypoints;
+            v->features = *out->features;
         }
     }
 

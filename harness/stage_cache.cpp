@@ -25,6 +25,7 @@ size_t StageOutput::bytes() const {
                cloud.normals.size() * sizeof(Vec3f) + cloud.colors.size() * sizeof(Rgb8) +
                cloud.intensity.size() * sizeof(float);
     if (keypoints) b += keypoints->size() * (sizeof(Vec3f) + sizeof(int64_t) + sizeof(float));
+    if (features) b += features->data.size() * sizeof(float) + features->descriptor.size();
     for (const auto& [name, v] : counts) b += name.size() + sizeof(v) + 32;
     return b;
 }

@@ -1,8 +1,8 @@
-// Stage-output cache of one `pcbench run`: a cloud stage's or a detector's output on one view is
-// computed once and handed to every run of the plan that has the same view and the same stages
-// up to and including that one (e.g. one GNG network per view for every detector, descriptor and
-// keypoint radius of a table). Exact, not approximate: a stage's output depends only on its input
-// (the view and the stages before it), its resolved parameters and its seed, which is derived
+// Stage-output cache of one `pcbench run`: a cloud stage's, detector's or descriptor's output on
+// one view is computed once and handed to every run of the plan that has the same view and the same
+// stages up to and including that one (e.g. one GNG network per view for every detector, descriptor
+// and keypoint radius of a table). Exact, not approximate: a stage's output depends only on its
+// input (the view and the stages before it), its resolved parameters and its seed, which is derived
 // from the same two things (harness/identity.hpp, which also makes the keys), so a cached output is
 // the output the run would have computed; the record is the same with or without the cache (counts
 // replayed; the stage time is the time of the call that computed it).
@@ -30,7 +30,9 @@ namespace pcb {
 /// What one stage made on one view, and what it wrote into the run's record for that view.
 struct StageOutput {
     Cloud cloud;                         // cloud stages
-    std::optional<Keypoints> keypoints;  // detectors (after the fixed-count protocol)
+    std::optional<Keypoints> keypoints;  // detectors (after the fixed-count protocol); descriptors:
+                                         // the keypoints kept (those with a defined row)
+    std::optional<Features> features;    // descriptors: one row per kept keypoint
     /// counts "<name>[_b].<stage>" without the view suffix and stage: name -> value
     std::vector<std::pair<std::string, double>> counts;
     double seconds = 0.0;  // the stage's own call(s) on this view

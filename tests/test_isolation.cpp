@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -258,6 +259,22 @@ TEST(Isolation, StageCacheDiskTierSharesBetweenCaches) {
     c.get("k", make);
     EXPECT_EQ(made, 2);
     EXPECT_EQ(c.disk_hits(), 0u);
+    // A descriptor's output (kept keypoints and their rows) goes through the disk too, bit for
+    // bit; rows that do not match the keypoints are refused (then computed again).
+    StageOutput d;
+    d.keypoints = Keypoints{{{1, 2, 3}, {4, 5, 6}}, {0, 1}, {0.5f, 0.25f}};
+    d.features = Features{"shot", 3, {1.f, 2.f, 3.f, 4.f, 5.f, -0.f}};
+    d.counts = {{"keypoints_dropped", 1.0}};
+    d.seconds = 0.5;
+    const StageOutput back = decode_stage_output(encode_stage_output(d), "test");
+    ASSERT_TRUE(back.features.has_value());
+    EXPECT_EQ(back.features->descriptor, "shot");
+    EXPECT_EQ(back.features->dim, 3);
+    EXPECT_EQ(back.features->data, d.features->data);
+    EXPECT_TRUE(std::signbit(back.features->data[5]));
+    EXPECT_EQ(encode_stage_output(back), encode_stage_output(d));
+    d.features->data.resize(3);  // one row for two keypoints
+    EXPECT_THROW(decode_stage_output(encode_stage_output(d), "test"), Error);
 }
 
 TEST(Isolation, DescribesWaitStatuses) {

@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <fstream>
+#include <limits>
 #include <thread>
 
 #include "core/error.hpp"
@@ -86,6 +87,31 @@ PCB_REGISTER_DETECTOR("test_slow_seed_free", SlowSeedFree, 1,
                       "tests only: every 5th point, response z, 25 ms; declares kSeedFree");
 PCB_REGISTER_DETECTOR("test_slow_seeded", SlowSeeded, 1,
                       "tests only: every 5th point, seeded random responses, 25 ms");
+
+// A descriptor that takes 25 ms and counts its calls: rows from the keypoint and the seed, NaN
+// for every 7th keypoint (so the harness drops some and counts them).
+std::atomic<int> g_descriptor_calls{0};
+struct SlowDescriptor final : Descriptor {
+    explicit SlowDescriptor(const Params&) {}
+    Features describe(const Cloud& cloud, const Keypoints& kp, Context& ctx) const override {
+        if (cloud.empty()) throw Error("test_slow_descriptor: empty input cloud");
+        ++g_descriptor_calls;
+        std::this_thread::sleep_for(std::chrono::milliseconds(25));
+        auto rng = ctx.rng();
+        Features f{"test_slow_descriptor", 4, {}};
+        for (size_t i = 0; i < kp.size(); ++i) {
+            const Vec3f& p = kp.points[i];
+            const float nan = std::numeric_limits<float>::quiet_NaN();
+            f.data.insert(f.data.end(), {p.x(), p.y(), i % 7 == 3 ? nan : p.z(),
+                                         static_cast<float>(uniform01(rng))});
+        }
+        ctx.counts["described"] = static_cast<double>(kp.size());
+        return f;
+    }
+};
+PCB_REGISTER_DESCRIPTOR("test_slow_descriptor", SlowDescriptor, 1,
+                        "tests only: rows (x, y, z, seeded uniform), NaN z on every 7th keypoint, "
+                        "25 ms; counts its calls");
 
 StageOutput slow_output(double seconds) {
     StageOutput o;
@@ -215,6 +241,47 @@ TEST(StageCache, SeedFreeDetectionsAreSharedAcrossFixedCountSettings) {
         EXPECT_EQ(s.ok, 36u);
         EXPECT_EQ(g_seed_free_calls.load(), 4) << "one per distinct scan";
         EXPECT_EQ(g_seeded_calls.load(), 24) << "one per scan and fixed-count setting";
+        const auto stored = load_records(opt.out_dir, false);
+        for (size_t i = 0; i < plan.runs.size(); ++i)
+            EXPECT_EQ(comparable(stored.at(plan.runs[i].run_id)), reference[i])
+                << plan.runs[i].run_id;
+    }
+}
+
+// A sweep over the aligner's parameters describes each view once (the descriptor's output, with
+// the keypoints it kept, is cached like a detector's); every record equals the one without it.
+TEST(StageCache, DescriptorsAreSharedAcrossAlignerSettings) {
+    test::TempDir dir;
+    const Plan plan = plan_in(dir, R"({"name": "aligner_sweep", "seed": 6,
+      "dataset": {"generator": "lidar_street", "params": {"scans": 4, "spacing_m": 3.0},
+                  "pairs": {"gap": 1}},
+      "stages": {
+        "voxel": [{"method": "voxel_grid", "params": {"leaf_m": 0.4}}],
+        "detector": [{"method": "uniform", "params": {"leaf_m": 2.0, "keypoints": 64}}],
+        "descriptor": [{"method": "test_slow_descriptor"}],
+        "registration": [{"method": "ransac", "params": {"inlier_threshold_m": 1.0}}]
+      },
+      "sweep": {"registration.max_iterations": [10, 100, 1000]},
+      "metrics": ["transform_error", "time_s"]})");
+    ASSERT_EQ(plan.runs.size(), 9u);
+    std::vector<ojson> reference;
+    g_descriptor_calls = 0;
+    for (const auto& r : plan.runs) reference.push_back(comparable(execute_run(plan, r, 1)));
+    EXPECT_EQ(g_descriptor_calls.load(), 18);
+    for (const auto& r : reference) {
+        ASSERT_EQ(r["status"], "ok") << r.dump();
+        EXPECT_GT(r["counts"].value("keypoints_dropped.descriptor", 0.0), 0.0) << r.dump();
+        EXPECT_GT(r["counts"].value("described.descriptor", 0.0), 0.0) << r.dump();
+    }
+    for (int jobs : {1, 2}) {
+        SCOPED_TRACE(jobs);
+        g_descriptor_calls = 0;
+        RunOptions opt;
+        opt.out_dir = dir.file("out" + std::to_string(jobs));
+        opt.jobs = jobs;
+        opt.progress = false;
+        EXPECT_EQ(run_plan(plan, opt).ok, 9u);
+        EXPECT_EQ(g_descriptor_calls.load(), 4) << "one per distinct scan";
         const auto stored = load_records(opt.out_dir, false);
         for (size_t i = 0; i < plan.runs.size(); ++i)
             EXPECT_EQ(comparable(stored.at(plan.runs[i].run_id)), reference[i])
