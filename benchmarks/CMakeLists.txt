@@ -53,5 +53,7 @@ target_link_libraries(bench_normals PRIVATE pcb_objects benchmark::benchmark)
 add_executable(bench_learned bench_learned.cpp)
 target_link_libraries(bench_learned PRIVATE pcb_objects benchmark::benchmark)
 
+add_executable(bench_shot bench_shot.cpp)
+target_link_libraries(bench_shot PRIVATE pcb_objects benchmark::benchmark)
 add_executable(bench_harris bench_harris.cpp)
 target_link_libraries(bench_harris PRIVATE pcb_objects benchmark::benchmark)

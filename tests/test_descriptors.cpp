@@ -137,7 +137,8 @@ TEST_P(DescriptorRotated, NearestNeighbourIsTheSameKeypoint) {
 INSTANTIATE_TEST_SUITE_P(Descriptor, DescriptorRotated,
                          ::testing::Values(MatchCase{"fpfh", 0.9}, MatchCase{"fpfh_pcl", 0.9},
                                            MatchCase{"fpfh_open3d", 0.9}, MatchCase{"shot", 0.8},
-                                           MatchCase{"shot_color", 0.8}, MatchCase{"usc", 0.85},
+                                           MatchCase{"shot_color", 0.8}, MatchCase{"shot_pcl", 0.8},
+                                           MatchCase{"shot_color_pcl", 0.8}, MatchCase{"usc", 0.85},
                                            MatchCase{"spin_image", 0.9}),
                          [](const auto& info) { return std::string(info.param.name); });
 
@@ -154,15 +155,16 @@ TEST(DescriptorEstimatedNormals, RotatedCopyMatches) {
     }
 }
 
-const char* const kAll[] = {"fpfh",       "fpfh_pcl", "fpfh_open3d", "shot",
-                            "shot_color", "usc",      "spin_image"};
+const char* const kAll[] = {"fpfh",       "fpfh_pcl",       "fpfh_open3d", "shot",      "shot_pcl",
+                            "shot_color", "shot_color_pcl", "usc",         "spin_image"};
 
 TEST(DescriptorDims, OneRowPerKeypointOfTheDocumentedDim) {
     const Cloud c = structured_cloud(true);
     const Keypoints kp = every_nth(c, 500);
     const std::map<std::string, int> dims = {
-        {"fpfh", 33},         {"fpfh_pcl", 33}, {"fpfh_open3d", 33}, {"shot", 352},
-        {"shot_color", 1344}, {"usc", 1960},    {"spin_image", 153}};
+        {"fpfh", 33},        {"fpfh_pcl", 33},     {"fpfh_open3d", 33},
+        {"shot", 352},       {"shot_color", 1344}, {"usc", 1960},
+        {"spin_image", 153}, {"shot_pcl", 352},    {"shot_color_pcl", 1344}};
     for (const char* name : kAll) {
         const Features f = describe(name, c, kp);
         EXPECT_EQ(f.descriptor, name);
@@ -195,7 +197,8 @@ TEST(DescriptorNan, KeypointWithoutNormalGetsANanRow) {
     Cloud c = structured_cloud(true);
     c.normals[0] = Vec3f::Constant(std::numeric_limits<float>::quiet_NaN());
     const Keypoints kp = every_nth(c, 1000);  // keypoint 0 is point 0
-    for (const char* name : {"fpfh", "fpfh_open3d", "shot", "shot_color", "spin_image"}) {
+    for (const char* name : {"fpfh", "fpfh_open3d", "shot", "shot_color", "shot_pcl",
+                             "shot_color_pcl", "spin_image"}) {
         const Features f = describe(name, c, kp);
         EXPECT_TRUE(row_nan(f, 0)) << name;
         EXPECT_TRUE(row_finite(f, 1)) << name;
@@ -214,13 +217,15 @@ TEST(DescriptorOffSurface, KeypointWithoutSourceIndexIsDescribed) {
 TEST(ShotColor, CloudWithoutColoursIsAClearError) {
     Cloud c = structured_cloud(true);
     c.colors.clear();
-    try {
-        describe("shot_color", c, every_nth(c, 100));
-        FAIL() << "no error";
-    } catch (const Error& e) {
-        EXPECT_NE(std::string(e.what()).find("shot_color: the cloud has no colours"),
-                  std::string::npos)
-            << e.what();
+    for (const std::string name : {"shot_color", "shot_color_pcl"}) {
+        try {
+            describe(name, c, every_nth(c, 100));
+            FAIL() << "no error";
+        } catch (const Error& e) {
+            EXPECT_NE(std::string(e.what()).find(name + ": the cloud has no colours"),
+                      std::string::npos)
+                << e.what();
+        }
     }
 }
 

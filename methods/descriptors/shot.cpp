@@ -1,171 +1,129 @@
-// shot and shot_color: PCL SHOTEstimationOMP (Tombari et al., ECCV 2010; 352 values: 32 spatial
-// sectors x 11 cosine bins) and SHOTColorEstimationOMP (Tombari et al., ICIP 2011; 1344 values:
-// the 352 shape values then 32 x 31 CIELab colour bins). Described at the keypoint positions
-// over the search surface (descriptor_common.hpp). The local reference frame is PCL's SHOT LRF
-// (SHOTLocalReferenceFrameEstimationOMP, radius lrf_radius_m, deterministic: no random sign
-// disambiguation), computed first so that keypoints whose frame is undefined (fewer than 5
-// surface neighbours) get a NaN row without PCL's per-point warning. Each keypoint is
-// computed independently: the result does not depend on threads.
-#include <pcl/common/io.h>
-#include <pcl/features/shot_lrf_omp.h>
-#include <pcl/features/shot_omp.h>
-
-#include <algorithm>
-#include <cmath>
+// shot and shot_color: our SHOT kernel (kernels/shot/shot_kernel.hpp), PCL 1.13's definition of
+// SHOTEstimationOMP (352 values: 32 volumes x 11 cosine values) and SHOTColorEstimationOMP (1344:
+// then 32 x 31 CIELab colour values), with PCL's SHOT local reference frame (radius lrf_radius_m),
+// described at the keypoint positions over the search surface (descriptor_common.hpp's
+// conventions: the finite input points with a defined normal). A keypoint's colour (SHOTRGB's
+// reference) is its source point's, or the nearest surface point's for source_index -1. PCL's own
+// are `shot_pcl` and `shot_color_pcl`, the peers; the rows agree to float rounding
+// (tests/test_shot_kernel.cpp, benchmarks/bench_shot.cpp).
+//
+// Surfaces are shared: the grid, normals and CIELab colours of one surface (the same points,
+// normals and colours, bit for bit) at one radius are kept in a process-wide memo, so the runs
+// that describe one view (every detector's keypoints) build them once. The result is the same
+// with or without the memo, and does not depend on threads.
+#include <memory>
 #include <string>
 
 #include "core/error.hpp"
+#include "core/knn.hpp"
+#include "core/memo.hpp"
 #include "core/registry.hpp"
-#include "methods/descriptors/descriptor_common.hpp"
+#include "kernels/shot/shot_kernel.hpp"
+#include "methods/common/surface_key.hpp"
+#include "methods/descriptors/describe_util.hpp"
+#include "methods/descriptors/shot_params.hpp"
 
 namespace pcb {
 namespace {
 
-using Frames = pcl::PointCloud<pcl::ReferenceFrame>;
-
-struct ShotConfig {
-    double radius_m, lrf_radius_m, normal_radius_m;
-    explicit ShotConfig(const Params& p)
-        : radius_m(p.real("radius_m")),
-          lrf_radius_m(p.real("lrf_radius_m") > 0.0 ? p.real("lrf_radius_m") : radius_m),
-          normal_radius_m(p.real("normal_radius_m")) {}
-};
-
-bool frame_ok(const pcl::ReferenceFrame& f) {
-    return std::isfinite(f.x_axis[0]) && std::isfinite(f.y_axis[0]) && std::isfinite(f.z_axis[0]);
+Memo<std::string, shot::Surface>& surfaces() {
+    static Memo<std::string, shot::Surface> memo(6);  // two views x (frame, histogram) radii
+    return memo;
 }
 
-/// Frames of the keypoints `which`, and `which` narrowed to those with a defined frame.
-template <class P>
-Frames::Ptr keypoint_frames(const typename pcl::PointCloud<P>::Ptr& surface,
-                            const pcl::PointCloud<pcl::PointXYZ>::Ptr& kp_xyz, double lrf_radius_m,
-                            int threads, std::vector<size_t>& which) {
-    typename pcl::PointCloud<P>::Ptr kp_p(new pcl::PointCloud<P>);
-    pcl::copyPointCloud(*kp_xyz, *kp_p);
-    pcl::SHOTLocalReferenceFrameEstimationOMP<P, pcl::ReferenceFrame> lrf;
-    lrf.setNumberOfThreads(static_cast<unsigned>(std::max(1, threads)));
-    lrf.setInputCloud(kp_p);
-    lrf.setSearchSurface(surface);
-    lrf.setRadiusSearch(lrf_radius_m);
-    Frames all;
-    lrf.compute(all);
-    auto kept = std::make_shared<Frames>();
-    std::vector<size_t> kept_which;
-    for (size_t j = 0; j < all.size() && j < which.size(); ++j)
-        if (frame_ok(all[j])) {
-            kept->push_back(all[j]);
-            kept_which.push_back(which[j]);
+std::string colour_key(const std::vector<Rgb8>* colours) {
+    if (!colours) return "-";
+    uint64_t h = 0xcbf29ce484222325ull;
+    for (const Rgb8& c : *colours)
+        for (const uint8_t v : {c.r, c.g, c.b}) h = (h ^ v) * 0x100000001b3ull;
+    return std::to_string(h);
+}
+
+Features describe_shot(const std::string& method, const Params& p, const Cloud& cloud,
+                       const Keypoints& kp, Context& ctx, bool colour) {
+    check_describe_input(method, cloud, kp);
+    if (colour && !cloud.has_colors())
+        throw Error(method +
+                    ": the cloud has no colours; SHOTRGB needs per-point RGB (use shot for "
+                    "uncoloured clouds)");
+    const int dim = colour ? shot::kColourDim : shot::kShapeDim;
+    Features out = nan_features(method, dim, kp.size());
+    if (kp.size() == 0) return out;
+    const double radius = p.real("radius_m");
+    const double lrf_radius = p.real("lrf_radius_m") > 0.0 ? p.real("lrf_radius_m") : radius;
+    const auto normals = unit_normals(cloud, p.real("normal_radius_m"), ctx.threads);
+    const std::vector<int64_t> of_input = surface_indices(cloud, &normals);
+    std::vector<Vec3f> pts, nrm;
+    std::vector<Rgb8> rgb;
+    for (size_t i = 0; i < cloud.size(); ++i) {
+        if (of_input[i] < 0) continue;
+        pts.push_back(cloud.points[i]), nrm.push_back(normals[i]);
+        if (colour) rgb.push_back(cloud.colors[i]);
+    }
+    if (pts.empty()) return out;
+    // Keypoints described: a finite position whose source point (or, for source_index -1, the
+    // nearest surface point) is on the surface; its colour is that point's.
+    std::vector<size_t> which;
+    std::vector<Vec3f> queries;
+    std::vector<Rgb8> query_rgb;
+    std::unique_ptr<KdTree> tree;
+    for (size_t k = 0; k < kp.size(); ++k) {
+        if (!is_finite(kp.points[k])) continue;
+        int64_t s = kp.source_index[k];
+        if (s >= 0) {
+            s = of_input[static_cast<size_t>(s)];
+            if (s < 0) continue;
+        } else if (colour) {
+            if (!tree) tree = std::make_unique<KdTree>(pts);
+            s = static_cast<int64_t>(tree->nearest(kp.points[k]));
         }
-    which = std::move(kept_which);
-    return kept;
-}
-
-/// Runs SHOT estimator `est` (shape or colour) on the keypoints `which` (input cloud `kp_cloud`
-/// in keypoint order) and copies its rows into `out`.
-template <class Est, class P, class Out>
-void run_shot(Est& est, const ShotConfig& c, const typename pcl::PointCloud<P>::Ptr& surface,
-              const Surface& s, const typename pcl::PointCloud<P>::Ptr& kp_cloud,
-              const Frames::Ptr& frames, const std::vector<size_t>& which, int threads,
-              Features& out) {
-    est.setNumberOfThreads(static_cast<unsigned>(std::max(1, threads)));
-    est.setInputCloud(kp_cloud);
-    est.setSearchSurface(surface);
-    est.setInputNormals(s.normals);
-    est.setInputReferenceFrames(frames);
-    est.setRadiusSearch(c.radius_m);
-    pcl::PointCloud<Out> pc;
-    est.compute(pc);
-    if (pc.size() != which.size()) throw Error(out.descriptor + ": PCL SHOT estimation failed");
-    copy_rows(
-        pc, which, [](const Out& o) { return o.descriptor; }, out);
+        which.push_back(k);
+        queries.push_back(kp.points[k]);
+        if (colour) query_rgb.push_back(rgb[static_cast<size_t>(s)]);
+    }
+    if (which.empty()) return out;
+    const std::vector<Rgb8>* colours = colour ? &rgb : nullptr;
+    auto surface_at = [&](double r) {
+        return surfaces().get(surface_key(pts, nrm, r) + ":" + colour_key(colours),
+                              [&] { return shot::make_surface(pts, nrm, colours, r); });
+    };
+    const auto surface = surface_at(radius);
+    const auto lrf = lrf_radius == radius ? surface : surface_at(lrf_radius);
+    const std::vector<float> rows =
+        shot::describe(*lrf, *surface, queries, colour ? &query_rgb : nullptr, ctx.threads);
+    for (size_t j = 0; j < which.size(); ++j)
+        std::copy(rows.begin() + static_cast<std::ptrdiff_t>(j * dim),
+                  rows.begin() + static_cast<std::ptrdiff_t>((j + 1) * dim),
+                  out.data.begin() + static_cast<std::ptrdiff_t>(which[j] * dim));
     nan_incomplete_rows(out);
+    return out;
 }
 
 struct Shot final : Descriptor {
-    ShotConfig c;
-    explicit Shot(const Params& p) : c(p) {}
-
+    Params p;
+    explicit Shot(const Params& params) : p(params) {}
     Features describe(const Cloud& cloud, const Keypoints& kp, Context& ctx) const override {
-        check_describe_input("shot", cloud, kp);
-        Features out = nan_features("shot", 352, kp.size());
-        if (kp.size() == 0) return out;
-        const auto normals = unit_normals(cloud, c.normal_radius_m, ctx.threads);
-        const Surface s = make_surface(cloud, &normals);
-        auto which = described_keypoints(keypoint_surface_index(s, kp));
-        if (which.empty()) return out;
-        const auto frames = keypoint_frames<pcl::PointXYZ>(s.xyz, keypoint_cloud(kp, which),
-                                                           c.lrf_radius_m, ctx.threads, which);
-        if (which.empty()) return out;
-        pcl::SHOTEstimationOMP<pcl::PointXYZ, pcl::Normal, pcl::SHOT352> est;
-        run_shot<decltype(est), pcl::PointXYZ, pcl::SHOT352>(
-            est, c, s.xyz, s, keypoint_cloud(kp, which), frames, which, ctx.threads, out);
-        return out;
+        return describe_shot("shot", p, cloud, kp, ctx, false);
     }
 };
-
-using Rgba = pcl::PointXYZRGBA;
-
-pcl::PointCloud<Rgba>::Ptr coloured(const pcl::PointCloud<pcl::PointXYZ>& xyz,
-                                    const std::vector<Rgb8>& colours) {
-    auto pc = std::make_shared<pcl::PointCloud<Rgba>>();
-    for (size_t i = 0; i < xyz.size(); ++i) {
-        Rgba p;
-        p.x = xyz[i].x, p.y = xyz[i].y, p.z = xyz[i].z;
-        p.r = colours[i].r, p.g = colours[i].g, p.b = colours[i].b, p.a = 255;
-        pc->push_back(p);
-    }
-    return pc;
-}
 
 struct ShotColor final : Descriptor {
-    ShotConfig c;
-    explicit ShotColor(const Params& p) : c(p) {}
-
+    Params p;
+    explicit ShotColor(const Params& params) : p(params) {}
     Features describe(const Cloud& cloud, const Keypoints& kp, Context& ctx) const override {
-        check_describe_input("shot_color", cloud, kp);
-        if (!cloud.has_colors())
-            throw Error(
-                "shot_color: the cloud has no colours; SHOTRGB needs per-point RGB (use "
-                "shot for uncoloured clouds)");
-        Features out = nan_features("shot_color", 1344, kp.size());
-        if (kp.size() == 0) return out;
-        const auto normals = unit_normals(cloud, c.normal_radius_m, ctx.threads);
-        const Surface s = make_surface(cloud, &normals);
-        const auto sidx = keypoint_surface_index(s, kp);
-        std::vector<Rgb8> surface_colours(s.size());
-        for (size_t i = 0; i < cloud.size(); ++i)
-            if (s.of_input[i] >= 0) surface_colours[s.of_input[i]] = cloud.colors[i];
-        const auto surface = coloured(*s.xyz, surface_colours);
-        auto which = described_keypoints(sidx);
-        if (which.empty()) return out;
-        const auto frames = keypoint_frames<Rgba>(surface, keypoint_cloud(kp, which),
-                                                  c.lrf_radius_m, ctx.threads, which);
-        if (which.empty()) return out;
-        // The keypoint's own colour (the centre of SHOTRGB's colour differences): its source
-        // point's, or the nearest surface point's for source_index -1.
-        std::vector<Rgb8> kp_colours;
-        for (const size_t k : which) kp_colours.push_back(surface_colours[sidx[k]]);
-        pcl::SHOTColorEstimationOMP<Rgba, pcl::Normal, pcl::SHOT1344> est;
-        run_shot<decltype(est), Rgba, pcl::SHOT1344>(
-            est, c, surface, s, coloured(*keypoint_cloud(kp, which), kp_colours), frames, which,
-            ctx.threads, out);
-        return out;
+        return describe_shot("shot_color", p, cloud, kp, ctx, true);
     }
 };
 
-#define PCB_SHOT_PARAMS                                                           \
-    param("radius_m", 0.25, positive(), "support radius of the descriptor", "m"), \
-        param("lrf_radius_m", 0.0, at_least(0.0),                                 \
-              "radius of the SHOT local reference frame; 0: radius_m", "m"),      \
-        normal_radius_param()
-
-PCB_REGISTER_DESCRIPTOR("shot", Shot, 1,
-                        "PCL SHOTEstimationOMP: 352-value Signature of Histograms of OrienTations",
-                        PCB_SHOT_PARAMS);
-PCB_REGISTER_DESCRIPTOR("shot_color", ShotColor, 1,
-                        "PCL SHOTColorEstimationOMP: 1344-value SHOT with CIELab colour "
-                        "histograms; needs a coloured cloud",
-                        PCB_SHOT_PARAMS);
+PCB_REGISTER_DESCRIPTOR("shot", Shot, 2,
+                        "our SHOT kernel (PCL's SHOTEstimationOMP definition, surfaces shared "
+                        "between runs on one view): 352-value Signature of Histograms of "
+                        "OrienTations",
+                        shot_params());
+PCB_REGISTER_DESCRIPTOR("shot_color", ShotColor, 2,
+                        "our SHOT kernel with PCL's SHOTColorEstimationOMP definition: 1344-value "
+                        "SHOT with CIELab colour histograms; needs a coloured cloud",
+                        shot_params());
 
 }  // namespace
 }  // namespace pcb
