@@ -34,7 +34,8 @@ void for_sorted(size_t n, int threads, const F& one) {
 
 // One block of kLanes candidates (the first `valid` of them in the range): lane j adds candidate
 // j's n n^T when its float squared distance is < r2 and its normal is finite (ok = 1). Products by
-// 1 or 0 change no value; the block vectorises.
+// 1 or 0 change no value (w is ok[j] or +0 exactly); written as a product, not a select, so the
+// block vectorises with SSE as well as AVX2.
 inline void lanes(const float* __restrict x, const float* __restrict y, const float* __restrict z,
                   const float* __restrict nx, const float* __restrict ny,
                   const float* __restrict nz, const float* __restrict ok, float qx, float qy,
@@ -42,7 +43,7 @@ inline void lanes(const float* __restrict x, const float* __restrict y, const fl
     for (int j = 0; j < kLanes; ++j) {
         const float dx = x[j] - qx, dy = y[j] - qy, dz = z[j] - qz;
         const float d2 = dx * dx + dy * dy + dz * dz;
-        const float w = (d2 < r2) & (uint32_t(j) < valid) ? ok[j] : 0.0f;
+        const float w = ok[j] * static_cast<float>((d2 < r2) & (uint32_t(j) < valid));
         const float a = nx[j], b = ny[j], c = nz[j];
         acc[0][j] += w * (a * a);
         acc[1][j] += w * (a * b);
@@ -51,6 +52,46 @@ inline void lanes(const float* __restrict x, const float* __restrict y, const fl
         acc[4][j] += w * (b * c);
         acc[5][j] += w * (c * c);
         acc[6][j] += w;
+    }
+}
+
+// The 7 sums (n n^T and the count) of sorted point s over its neighbours. Compiled twice, for
+// AVX2 (one 8-lane block is one instruction) and for the baseline (two 4-lane halves); the loader
+// picks one for this CPU. The lanes do the same IEEE operations either way (no FMA: -mavx2 does
+// not enable it), so the sums are bit-identical on every machine.
+struct SumInput {
+    const RadiusGrid* grid;
+    const float *nx, *ny, *nz, *ok;
+};
+__attribute__((target_clones("avx2", "default"))) void point_sums(const SumInput& in, uint32_t s,
+                                                                  float (&a)[7]) {
+    const RadiusGrid& g = *in.grid;
+    const float* X = g.x.data();
+    const float* Y = g.y.data();
+    const float* Z = g.z.data();
+    const float qx = X[s], qy = Y[s], qz = Z[s], r2 = g.r2;
+    // The candidate ranges first (at most (2 reach + 1)^2 = 25 columns), so that the block loop
+    // is compiled inside this function, for its target.
+    float acc[7][kLanes] = {};
+    uint32_t range[2 * 32];
+    int ranges = 0;
+    auto sum_ranges = [&] {
+        for (int k = 0; k < ranges; ++k) {
+            const uint32_t lo = range[2 * k], hi = range[2 * k + 1];
+            for (uint32_t b = lo; b < hi; b += kLanes)
+                lanes(X + b, Y + b, Z + b, in.nx + b, in.ny + b, in.nz + b, in.ok + b, qx, qy, qz,
+                      r2, hi - b, acc);
+        }
+        ranges = 0;
+    };
+    g.for_ranges(qx, qy, qz, [&](uint32_t lo, uint32_t hi) {
+        if (ranges == 32) sum_ranges();  // not reached: reach <= 2 (radius_grid.cpp)
+        range[2 * ranges] = lo, range[2 * ranges + 1] = hi, ++ranges;
+    });
+    sum_ranges();
+    for (int k = 0; k < 7; ++k) {
+        a[k] = acc[k][0];
+        for (int j = 1; j < kLanes; ++j) a[k] += acc[k][j];
     }
 }
 
@@ -77,23 +118,10 @@ Surface::Surface(const std::vector<Vec3f>& points, const std::vector<Vec3f>& nor
         if (!v.allFinite()) continue;
         nx[s] = v.x(), ny[s] = v.y(), nz[s] = v.z(), ok[s] = 1.0f;
     }
-    const float r2 = grid_.r2;
-    const float* X = grid_.x.data();
-    const float* Y = grid_.y.data();
-    const float* Z = grid_.z.data();
+    const SumInput in{&grid_, nx.data(), ny.data(), nz.data(), ok.data()};
     for_sorted(m, threads, [&](uint32_t s) {
-        const float qx = X[s], qy = Y[s], qz = Z[s];
-        float acc[7][kLanes] = {};
-        grid_.for_ranges(qx, qy, qz, [&](uint32_t lo, uint32_t hi) {
-            for (uint32_t b = lo; b < hi; b += kLanes)
-                lanes(X + b, Y + b, Z + b, nx.data() + b, ny.data() + b, nz.data() + b,
-                      ok.data() + b, qx, qy, qz, r2, hi - b, acc);
-        });
         float a[7];
-        for (int k = 0; k < 7; ++k) {
-            a[k] = acc[k][0];
-            for (int j = 1; j < kLanes; ++j) a[k] += acc[k][j];
-        }
+        point_sums(in, s, a);
         if (a[6] == 0.0f) return;  // no neighbour with a normal: C = 0, as PCL's fill
         float* c = &cov_[6 * size_t(grid_.original[s])];
         for (int k = 0; k < 6; ++k) c[k] = a[k] / a[6];
