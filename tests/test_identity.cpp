@@ -187,7 +187,7 @@ TEST(Identity, StageSeedsDependOnTheChainUpToTheStageOnly) {
     EXPECT_NE(aligner_seed(5, 9, chain), aligner_seed(5, 10, chain));
 }
 
-TEST(Identity, StageCacheKeysCoverCloudStagesAndDetectorsOfBothViews) {
+TEST(Identity, StageCacheKeysCoverCloudStagesDetectorsAndDescriptorsOfBothViews) {
     pcb::Run r;
     r.data_seed = 3;
     r.dataset.view_a = "v0", r.dataset.view_b = "v1";
@@ -195,10 +195,24 @@ TEST(Identity, StageCacheKeysCoverCloudStagesAndDetectorsOfBothViews) {
     r.stages = {stage("pre", "voxel_grid_pcl", {{"leaf_m", 0.05}}),
                 stage("kp", "random", {{"count", 10}}), stage("d", "fpfh", json::object()),
                 stage("reg", "ransac", json::object())};
-    const std::string c1 = chain_key(r.stages, 1), c2 = chain_key(r.stages, 2);
-    EXPECT_EQ(stage_cache_keys(r),
-              (std::vector<std::string>{"3|" + c1, "4|" + c1, "3|" + c2, "4|" + c2}));
+    const std::string c1 = chain_key(r.stages, 1), c2 = chain_key(r.stages, 2),
+                      c3 = chain_key(r.stages, 3);
+    // `random` reads its seed: no detection key; the aligner is not cached.
+    EXPECT_EQ(stage_cache_keys(r), (std::vector<std::string>{"3|" + c1, "4|" + c1, "3|" + c2,
+                                                             "4|" + c2, "3|" + c3, "4|" + c3}));
     EXPECT_EQ(stage_cache_key(3, c1), "3|" + c1);
+    // A seed-free detector adds its detections' key, the same for every fixed-count setting.
+    r.stages[1] = stage("kp", "iss", {{"keypoints", 16}});
+    const std::vector<std::string> keys = stage_cache_keys(r);
+    ASSERT_EQ(keys.size(), 8u);
+    EXPECT_EQ(keys[2], detection_cache_key(3, c1, r.stages[1]));
+    EXPECT_EQ(keys[3], detection_cache_key(4, c1, r.stages[1]));
+    pcb::Run other = r;
+    other.stages[1] = stage("kp", "iss", {{"keypoints", 256}, {"keypoint_order", "random"}});
+    EXPECT_EQ(stage_cache_keys(other)[2], keys[2]);
+    EXPECT_NE(chain_key(other.stages, 2), chain_key(r.stages, 2));
+    other.stages[1] = stage("kp", "iss", {{"keypoints", 16}, {"salient_radius_m", 0.2}});
+    EXPECT_NE(stage_cache_keys(other)[2], keys[2]);
 }
 
 TEST(Identity, ShardsSplitByTheFirstEightHexDigits) {
