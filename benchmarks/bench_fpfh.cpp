@@ -12,6 +12,7 @@
 #include <cmath>
 #include <random>
 
+#include "benchmarks/bench_util.hpp"
 #include "core/registry.hpp"
 #include "kernels/fpfh/fpfh_kernel.hpp"
 #include "methods/common/normals.hpp"
@@ -31,20 +32,7 @@ const pcb::Cloud& view() {
 
 // n keypoints at surface points with a defined normal, drawn with `seed`.
 pcb::Keypoints keypoints(size_t n, uint64_t seed) {
-    const pcb::Cloud& c = view();
-    std::vector<size_t> ok;
-    for (size_t i = 0; i < c.size(); ++i)
-        if (c.points[i].allFinite() && c.normals[i].allFinite() && c.normals[i].norm() > 0)
-            ok.push_back(i);
-    std::mt19937_64 rng(seed);
-    std::shuffle(ok.begin(), ok.end(), rng);
-    pcb::Keypoints kp;
-    for (size_t k = 0; k < n && k < ok.size(); ++k) {
-        kp.points.push_back(c.points[ok[k]]);
-        kp.source_index.push_back(static_cast<int64_t>(ok[k]));
-        kp.response.push_back(0.0f);
-    }
-    return kp;
+    return pcb::bench::random_surface_keypoints(view(), n, seed, 0);
 }
 
 pcb::Features describe(const std::string& method, const pcb::Keypoints& kp, int threads) {

@@ -12,6 +12,7 @@
 #include <cmath>
 #include <random>
 
+#include "benchmarks/bench_util.hpp"
 #include "core/registry.hpp"
 #include "methods/common/normals.hpp"
 
@@ -31,21 +32,9 @@ pcb::Cloud& view() {
 uint64_t nudges = 0;
 void nudge() { view().points[0].x() += 1e-6f * static_cast<float>(++nudges); }
 
+// (point 0 is the one nudge() moves: never a keypoint)
 pcb::Keypoints keypoints(size_t n, uint64_t seed) {
-    const pcb::Cloud& c = view();
-    std::vector<size_t> ok;
-    for (size_t i = 1; i < c.size(); ++i)
-        if (c.points[i].allFinite() && c.normals[i].allFinite() && c.normals[i].norm() > 0)
-            ok.push_back(i);
-    std::mt19937_64 rng(seed);
-    std::shuffle(ok.begin(), ok.end(), rng);
-    pcb::Keypoints kp;
-    for (size_t k = 0; k < n && k < ok.size(); ++k) {
-        kp.points.push_back(c.points[ok[k]]);
-        kp.source_index.push_back(static_cast<int64_t>(ok[k]));
-        kp.response.push_back(0.0f);
-    }
-    return kp;
+    return pcb::bench::random_surface_keypoints(view(), n, seed, 1);
 }
 
 pcb::Features describe(const std::string& method, const pcb::Keypoints& kp, int threads) {
@@ -106,20 +95,13 @@ void BM_Shot_Shared(benchmark::State& state) {
     }
 }
 
-BENCHMARK(BM_Shot_Ours)
-    ->Args({1000, 1, 0})
-    ->Args({1000, 1, 1})
-    ->Args({1000, 2, 1})
-    ->Iterations(1)
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
-BENCHMARK(BM_Shot_Pcl)
-    ->Args({1000, 1, 0})
-    ->Args({1000, 1, 1})
-    ->Args({1000, 2, 1})
-    ->Iterations(1)
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
+// keypoints, threads, colour: SHOT at 1 thread, SHOTRGB at 1 and 2 threads.
+void shot_args(benchmark::internal::Benchmark* b) {
+    b->Args({1000, 1, 0})->Args({1000, 1, 1})->Args({1000, 2, 1});
+    b->Iterations(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+}
+BENCHMARK(BM_Shot_Ours)->Apply(shot_args);
+BENCHMARK(BM_Shot_Pcl)->Apply(shot_args);
 BENCHMARK(BM_Shot_Shared)
     ->Args({1000, 1})
     ->Iterations(1)

@@ -4,10 +4,12 @@
 
 #include <sys/resource.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <map>
 #include <random>
 #include <utility>
+#include <vector>
 
 #include "core/registry.hpp"
 #include "datasets/catalogue.hpp"
@@ -38,6 +40,25 @@ inline const Cloud& raw_room_view() {
         return f;
     }();
     return c;
+}
+
+/// `n` keypoints at the points of `c` (from index `first` on) with a finite position and a
+/// non-zero finite normal, drawn with `seed` (source index = the point; response 0).
+inline Keypoints random_surface_keypoints(const Cloud& c, size_t n, uint64_t seed,
+                                          size_t first = 0) {
+    std::vector<size_t> ok;
+    for (size_t i = first; i < c.size(); ++i)
+        if (c.points[i].allFinite() && c.normals[i].allFinite() && c.normals[i].norm() > 0)
+            ok.push_back(i);
+    std::mt19937_64 rng(seed);
+    std::shuffle(ok.begin(), ok.end(), rng);
+    Keypoints kp;
+    for (size_t k = 0; k < n && k < ok.size(); ++k) {
+        kp.points.push_back(c.points[ok[k]]);
+        kp.source_index.push_back(static_cast<int64_t>(ok[k]));
+        kp.response.push_back(0.0f);
+    }
+    return kp;
 }
 
 /// The CPU time of the process so far (all threads), in seconds: reported beside the wall time,
