@@ -175,32 +175,43 @@ Plan plan_in(const test::TempDir& dir, const std::string& text) {
 
 using test::comparable;
 
+// Every run of the plan executed alone, without a cache: the records to compare against
+// (comparable() JSON forms), each asserted ok.
+std::vector<ojson> records_without_cache(const Plan& plan) {
+    std::vector<ojson> reference;
+    for (const auto& r : plan.runs) {
+        reference.push_back(comparable(execute_run(plan, r, 1)));
+        EXPECT_EQ(reference.back()["status"], "ok") << reference.back().dump();
+    }
+    return reference;
+}
+
+// The plan run with the cache by `jobs` workers into dir/out<jobs>: every run ok, every record
+// equal to its reference.
+void expect_records_with_cache(const Plan& plan, const test::TempDir& dir, int jobs,
+                               const std::vector<ojson>& reference) {
+    RunOptions opt;
+    opt.out_dir = dir.file("out" + std::to_string(jobs));
+    opt.jobs = jobs;
+    opt.progress = false;
+    EXPECT_EQ(run_plan(plan, opt).ok, plan.runs.size());
+    const auto stored = load_records(opt.out_dir, false);
+    for (size_t i = 0; i < plan.runs.size(); ++i)
+        EXPECT_EQ(comparable(stored.at(plan.runs[i].run_id)), reference[i]) << plan.runs[i].run_id;
+}
+
 TEST(StageCache, OneComputationPerViewAndTheSameRecords) {
     test::TempDir dir;
     const Plan plan = plan_in(dir, test::kSharedViewsManifest);
     ASSERT_EQ(plan.runs.size(), 12u);
-    std::vector<ojson> reference;  // comparable() JSON forms
     g_slow_calls = 0;
-    for (const auto& r : plan.runs) reference.push_back(comparable(execute_run(plan, r, 1)));
+    const std::vector<ojson> reference = records_without_cache(plan);
     EXPECT_EQ(g_slow_calls.load(), 24) << "without the cache: two views per run";
-    for (const auto& r : reference) ASSERT_EQ(r["status"], "ok") << r.dump();
     for (int jobs : {1, 2}) {
         SCOPED_TRACE(jobs);
         g_slow_calls = 0;
-        RunOptions opt;
-        opt.out_dir = dir.file("out" + std::to_string(jobs));
-        opt.jobs = jobs;
-        opt.progress = false;
-        const RunSummary s = run_plan(plan, opt);
-        EXPECT_EQ(s.ok, 12u);
+        expect_records_with_cache(plan, dir, jobs, reference);
         EXPECT_EQ(g_slow_calls.load(), 4) << "one per distinct scan";
-        const auto stored = load_records(opt.out_dir, false);
-        for (size_t i = 0; i < plan.runs.size(); ++i) {
-            const ojson got = comparable(stored.at(plan.runs[i].run_id));
-            EXPECT_EQ(got["metrics"], reference[i]["metrics"]) << plan.runs[i].run_id;
-            EXPECT_EQ(got["counts"], reference[i]["counts"]) << plan.runs[i].run_id;
-            EXPECT_EQ(got, reference[i]);
-        }
     }
 }
 
@@ -219,32 +230,20 @@ TEST(StageCache, SeedFreeDetectionsAreSharedAcrossFixedCountSettings) {
       "sweep": {"detector.keypoints": [4, 16, 5000], "detector.keypoint_order": ["response", "random"]},
       "metrics": ["repeatability", "time_s"]})");
     ASSERT_EQ(plan.runs.size(), 36u);  // 3 pairs x 2 detectors x 3 counts x 2 orders
-    std::vector<ojson> reference;
     g_seed_free_calls = 0, g_seeded_calls = 0;
-    for (const auto& r : plan.runs) reference.push_back(comparable(execute_run(plan, r, 1)));
+    const std::vector<ojson> reference = records_without_cache(plan);
     EXPECT_EQ(g_seed_free_calls.load(), 36) << "without the cache: two views per run";
     EXPECT_EQ(g_seeded_calls.load(), 36);
     bool padded = false;
-    for (const auto& r : reference) {
-        ASSERT_EQ(r["status"], "ok") << r.dump();
+    for (const auto& r : reference)
         padded = padded || r["counts"].value("keypoints_padded.detector", 0.0) > 0;
-    }
     EXPECT_TRUE(padded) << "5000 keypoints exceed the detections: padding is exercised";
     for (int jobs : {1, 2}) {
         SCOPED_TRACE(jobs);
         g_seed_free_calls = 0, g_seeded_calls = 0;
-        RunOptions opt;
-        opt.out_dir = dir.file("out" + std::to_string(jobs));
-        opt.jobs = jobs;
-        opt.progress = false;
-        const RunSummary s = run_plan(plan, opt);
-        EXPECT_EQ(s.ok, 36u);
+        expect_records_with_cache(plan, dir, jobs, reference);
         EXPECT_EQ(g_seed_free_calls.load(), 4) << "one per distinct scan";
         EXPECT_EQ(g_seeded_calls.load(), 24) << "one per scan and fixed-count setting";
-        const auto stored = load_records(opt.out_dir, false);
-        for (size_t i = 0; i < plan.runs.size(); ++i)
-            EXPECT_EQ(comparable(stored.at(plan.runs[i].run_id)), reference[i])
-                << plan.runs[i].run_id;
     }
 }
 
@@ -264,28 +263,18 @@ TEST(StageCache, DescriptorsAreSharedAcrossAlignerSettings) {
       "sweep": {"registration.max_iterations": [10, 100, 1000]},
       "metrics": ["transform_error", "time_s"]})");
     ASSERT_EQ(plan.runs.size(), 9u);
-    std::vector<ojson> reference;
     g_descriptor_calls = 0;
-    for (const auto& r : plan.runs) reference.push_back(comparable(execute_run(plan, r, 1)));
+    const std::vector<ojson> reference = records_without_cache(plan);
     EXPECT_EQ(g_descriptor_calls.load(), 18);
     for (const auto& r : reference) {
-        ASSERT_EQ(r["status"], "ok") << r.dump();
         EXPECT_GT(r["counts"].value("keypoints_dropped.descriptor", 0.0), 0.0) << r.dump();
         EXPECT_GT(r["counts"].value("described.descriptor", 0.0), 0.0) << r.dump();
     }
     for (int jobs : {1, 2}) {
         SCOPED_TRACE(jobs);
         g_descriptor_calls = 0;
-        RunOptions opt;
-        opt.out_dir = dir.file("out" + std::to_string(jobs));
-        opt.jobs = jobs;
-        opt.progress = false;
-        EXPECT_EQ(run_plan(plan, opt).ok, 9u);
+        expect_records_with_cache(plan, dir, jobs, reference);
         EXPECT_EQ(g_descriptor_calls.load(), 4) << "one per distinct scan";
-        const auto stored = load_records(opt.out_dir, false);
-        for (size_t i = 0; i < plan.runs.size(); ++i)
-            EXPECT_EQ(comparable(stored.at(plan.runs[i].run_id)), reference[i])
-                << plan.runs[i].run_id;
     }
 }
 
