@@ -184,11 +184,19 @@ private:
         }
     }
 
+    // A cached output of the wrong kind (a key collision or a bug, never expected) is an error
+    // naming the stage, not a read of an empty optional.
+    static void expect_output(bool ok, const StageConfig& s, const char* what) {
+        if (!ok)
+            throw Error("stage '" + s.stage + "' (" + s.method + "): its cached output has no " +
+                        what + " (internal error: please report)");
+    }
+
     void detect(const StageConfig& s) {
         auto detector = s.info->make_detector(s.params);
         // A seed-free detector's detections are shared by every fixed-count setting (one more
         // cache tier, before the protocol); the record is the same either way.
-        const bool share = cache_ && s.info->seed_free && s.params.integer("keypoints") > 0;
+        const bool share = cache_ && s.info->seed_free;
         for (ViewState* v : views()) {
             const bool vb = v == &b_;
             const auto detections = [&] {
@@ -205,6 +213,7 @@ private:
                 if (share) {
                     const StageCache::Ptr d = cache_->get(
                         detection_cache_key(view_seed(vb), chain_before_, s), detections);
+                    expect_output(d->keypoints.has_value(), s, "detections");
                     o.seconds = d->seconds;
                     o.counts = d->counts;
                     o.keypoints = *d->keypoints;
@@ -215,6 +224,7 @@ private:
                                           fixed_count_seed(view_seed(vb), chain_key_), o.counts);
                 return o;
             });
+            expect_output(out->keypoints.has_value(), s, "keypoints");
             v->keypoints = *out->keypoints;
             record_.counts.set("keypoints" + suffix(vb) + "." + s.stage,
                                static_cast<double>(v->keypoints->size()));
@@ -248,6 +258,8 @@ private:
                 o.features = std::move(f);
                 return o;
             });
+            expect_output(out->keypoints.has_value() && out->features.has_value(), s,
+                          "keypoints and features");
             v->keypoints = *out->keypoints;
             v->features = *out->features;
         }

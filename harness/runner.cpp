@@ -183,6 +183,8 @@ public:
             (fs::path(opt.out_dir) / "stage_cache" / (host_name() + "-" + std::to_string(getpid())))
                 .string();
         std::error_code ec;
+        fs::remove_all(disk_, ec);  // left by a killed sweep whose process id this one reuses
+        ec.clear();
         fs::create_directories(disk_, ec);
         if (ec) disk_.clear();  // no disk tier: each worker computes for itself
         slots_.resize(static_cast<size_t>(std::max(1, opt.jobs)));

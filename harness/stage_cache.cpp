@@ -11,6 +11,24 @@ namespace pcb {
 
 namespace {
 constexpr double kKeepAboveSeconds = 0.02;
+constexpr size_t kHexSize = 64;
+
+// A disk-tier file: SHA-256 of the key, SHA-256 of the payload (hex), the payload
+// (encode_stage_output). A file written for another key (a hash-named file copied or left by an
+// older run) or with a flipped byte anywhere is refused, so the output is computed again.
+std::string disk_file_bytes(const std::string& key, const std::string& payload) {
+    return sha256_hex(key) + sha256_hex(payload) + payload;
+}
+
+StageOutput decode_disk_file(const std::string& key, const std::string& bytes,
+                             const std::string& where) {
+    if (bytes.size() < 2 * kHexSize || bytes.compare(0, kHexSize, sha256_hex(key)) != 0)
+        throw Error(where + ": not this key's stage-cache file");
+    const std::string payload = bytes.substr(2 * kHexSize);
+    if (bytes.compare(kHexSize, kHexSize, sha256_hex(payload)) != 0)
+        throw Error(where + ": damaged (checksum)");
+    return decode_stage_output(payload, where);
+}
 }  // namespace
 
 void StageCache::set_disk(std::string dir) { disk_ = std::move(dir); }
@@ -65,7 +83,7 @@ StageCache::Ptr StageCache::get(const std::string& key, const std::function<Stag
             if (std::filesystem::exists(file, ec)) {
                 try {
                     out = std::make_shared<const StageOutput>(
-                        decode_stage_output(read_file(file), file));
+                        decode_disk_file(key, read_file(file), file));
                     lock.lock();
                     --computed_, ++disk_hits_;
                     lock.unlock();
@@ -78,7 +96,7 @@ StageCache::Ptr StageCache::get(const std::string& key, const std::function<Stag
             out = std::make_shared<const StageOutput>(make());
             if (!file.empty() && out->seconds >= kKeepAboveSeconds) {
                 try {
-                    atomic_write_string(file, encode_stage_output(*out));
+                    atomic_write_string(file, disk_file_bytes(key, encode_stage_output(*out)));
                 } catch (const std::exception&) {  // e.g. disk full: the memory tier still has it
                 }
             }

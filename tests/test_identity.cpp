@@ -210,6 +210,8 @@ TEST(Identity, StageCacheKeysCoverCloudStagesDetectorsAndDescriptorsOfBothViews)
     pcb::Run other = r;
     other.stages[1] = stage("kp", "iss", {{"keypoints", 256}, {"keypoint_order", "random"}});
     EXPECT_EQ(stage_cache_keys(other)[2], keys[2]);
+    other.stages[1] = stage("kp", "iss", {{"keypoints", 0}, {"keypoint_padding", false}});
+    EXPECT_EQ(stage_cache_keys(other)[2], keys[2]) << "keep-all and the cap share it too";
     EXPECT_NE(chain_key(other.stages, 2), chain_key(r.stages, 2));
     other.stages[1] = stage("kp", "iss", {{"keypoints", 16}, {"salient_radius_m", 0.2}});
     EXPECT_NE(stage_cache_keys(other)[2], keys[2]);

@@ -17,6 +17,7 @@
 #include <thread>
 
 #include "core/error.hpp"
+#include "core/fs.hpp"
 #include "core/registry.hpp"
 #include "harness/execute.hpp"
 #include "harness/manifest.hpp"
@@ -251,14 +252,32 @@ TEST(Isolation, StageCacheDiskTierSharesBetweenCaches) {
     EXPECT_EQ(encode_stage_output(*y), encode_stage_output(o));
     EXPECT_EQ(y->seconds, 0.25);
     EXPECT_EQ(y->counts, o.counts);
-    // Damaged: recomputed.
-    for (const auto& f : test::list_files(dir.path)) test::write_text(dir.file(f), "PCBSTG1\nxx");
-    StageCache c;
-    c.set_disk(dir.path);
-    c.expect("k");
-    c.get("k", make);
-    EXPECT_EQ(made, 2);
-    EXPECT_EQ(c.disk_hits(), 0u);
+    // Refused, so computed again (and the file rewritten): a file with one byte flipped anywhere
+    // (the checksum), another key's file under this key's name, a truncated file.
+    const std::vector<std::string> files = test::list_files(dir.path);
+    ASSERT_EQ(files.size(), 1u);
+    const std::string good = read_file(dir.file(files[0]));
+    b.expect("k2");
+    b.get("k2", make);  // the same output under another key
+    ASSERT_EQ(made, 2);
+    std::string other_key;
+    for (const auto& f : test::list_files(dir.path))
+        if (f != files[0]) other_key = read_file(dir.file(f));
+    ASSERT_FALSE(other_key.empty());
+    std::string flipped = good;
+    flipped[flipped.size() - 20] ^= 1;  // inside the keypoints' payload
+    int expect_made = made;
+    for (const std::string& bad : {flipped, other_key, good.substr(0, good.size() / 2)}) {
+        test::write_text(dir.file(files[0]), bad);
+        StageCache c;
+        c.set_disk(dir.path);
+        c.expect("k");
+        const auto z = c.get("k", make);
+        EXPECT_EQ(made, ++expect_made);
+        EXPECT_EQ(c.disk_hits(), 0u);
+        EXPECT_EQ(encode_stage_output(*z), encode_stage_output(o));
+        EXPECT_EQ(read_file(dir.file(files[0])), good) << "rewritten";
+    }
     // A descriptor's output (kept keypoints and their rows) goes through the disk too, bit for
     // bit; rows that do not match the keypoints are refused (then computed again).
     StageOutput d;

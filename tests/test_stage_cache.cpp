@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <thread>
 
 #include "core/error.hpp"
@@ -28,16 +29,20 @@ std::atomic<int> g_slow_calls{0};
 
 namespace {
 
+// Calls in worker processes (isolated runs) are counted in a file the test names: one line per
+// call, the method's name.
+void log_call(const char* method) {
+    if (const char* log = std::getenv("PCB_TEST_CALL_LOG"))
+        std::ofstream(log, std::ios::app) << method << "\n";
+}
+
 // Seeded jitter that takes 25 ms (so the cache keeps it) and counts its calls.
 struct SlowJitter final : CloudStage {
     explicit SlowJitter(const Params&) {}
     Cloud apply(const Cloud& in, Context& ctx) const override {
         if (in.empty()) throw Error("test_slow_jitter: empty input cloud");
         ++g_slow_calls;
-        // Calls in worker processes (test_isolation) are counted in a file the test names.
-        if (const char* log = std::getenv("PCB_TEST_CALL_LOG")) {
-            std::ofstream(log, std::ios::app) << "call\n";
-        }
+        log_call("test_slow_jitter");
         std::this_thread::sleep_for(std::chrono::milliseconds(25));
         auto rng = ctx.rng();
         Cloud out = in;
@@ -71,6 +76,7 @@ struct SlowSeedFree final : Detector {
     explicit SlowSeedFree(const Params&) {}
     Keypoints detect(const Cloud& in, Context& ctx) const override {
         ++g_seed_free_calls;
+        log_call("test_slow_seed_free");
         ctx.counts["looked_at"] = static_cast<double>(in.size());
         return slow_detections(in, nullptr);
     }
@@ -79,12 +85,14 @@ struct SlowSeeded final : Detector {
     explicit SlowSeeded(const Params&) {}
     Keypoints detect(const Cloud& in, Context& ctx) const override {
         ++g_seeded_calls;
+        log_call("test_slow_seeded");
         auto rng = ctx.rng();
         return slow_detections(in, &rng);
     }
 };
 PCB_REGISTER_DETECTOR("test_slow_seed_free", SlowSeedFree, 1,
-                      "tests only: every 5th point, response z, 25 ms; declares kSeedFree");
+                      "tests only: every 5th point, response z, 25 ms; declares kSeedFree (calls "
+                      "also logged to $PCB_TEST_CALL_LOG)");
 PCB_REGISTER_DETECTOR("test_slow_seeded", SlowSeeded, 1,
                       "tests only: every 5th point, seeded random responses, 25 ms");
 
@@ -96,6 +104,7 @@ struct SlowDescriptor final : Descriptor {
     Features describe(const Cloud& cloud, const Keypoints& kp, Context& ctx) const override {
         if (cloud.empty()) throw Error("test_slow_descriptor: empty input cloud");
         ++g_descriptor_calls;
+        log_call("test_slow_descriptor");
         std::this_thread::sleep_for(std::chrono::milliseconds(25));
         auto rng = ctx.rng();
         Features f{"test_slow_descriptor", 4, {}};
@@ -186,19 +195,46 @@ std::vector<ojson> records_without_cache(const Plan& plan) {
     return reference;
 }
 
-// The plan run with the cache by `jobs` workers into dir/out<jobs>: every run ok, every record
-// equal to its reference.
+// The plan run with the cache by `jobs` workers (threads, or worker processes sharing the disk
+// tier when `isolate`) into a folder of its own: every run ok, every record equal to its
+// reference.
 void expect_records_with_cache(const Plan& plan, const test::TempDir& dir, int jobs,
-                               const std::vector<ojson>& reference) {
+                               const std::vector<ojson>& reference, bool isolate = false) {
     RunOptions opt;
-    opt.out_dir = dir.file("out" + std::to_string(jobs));
+    opt.out_dir = dir.file((isolate ? "isolated" : "out") + std::to_string(jobs));
     opt.jobs = jobs;
+    opt.isolate = isolate;
     opt.progress = false;
     EXPECT_EQ(run_plan(plan, opt).ok, plan.runs.size());
     const auto stored = load_records(opt.out_dir, false);
     for (size_t i = 0; i < plan.runs.size(); ++i)
         EXPECT_EQ(comparable(stored.at(plan.runs[i].run_id)), reference[i]) << plan.runs[i].run_id;
 }
+
+// A seed-free and a seeded test detector swept over the fixed-count parameters (36 runs on 3
+// pairs of 4 scans).
+const char* const kFixedCountsManifest = R"({"name": "fixed_counts", "seed": 4,
+      "dataset": {"generator": "lidar_street", "params": {"scans": 4, "spacing_m": 3.0},
+                  "pairs": {"gap": 1}},
+      "stages": {
+        "voxel": [{"method": "voxel_grid", "params": {"leaf_m": 0.4}}],
+        "detector": [{"method": "test_slow_seed_free"}, {"method": "test_slow_seeded"}]
+      },
+      "sweep": {"detector.keypoints": [4, 16, 5000], "detector.keypoint_order": ["response", "random"]},
+      "metrics": ["repeatability", "time_s"]})";
+
+// A sweep over the aligner's parameters with the test descriptor (9 runs on 3 pairs).
+const char* const kAlignerSweepManifest = R"({"name": "aligner_sweep", "seed": 6,
+      "dataset": {"generator": "lidar_street", "params": {"scans": 4, "spacing_m": 3.0},
+                  "pairs": {"gap": 1}},
+      "stages": {
+        "voxel": [{"method": "voxel_grid", "params": {"leaf_m": 0.4}}],
+        "detector": [{"method": "uniform", "params": {"leaf_m": 2.0, "keypoints": 64}}],
+        "descriptor": [{"method": "test_slow_descriptor"}],
+        "registration": [{"method": "ransac", "params": {"inlier_threshold_m": 1.0}}]
+      },
+      "sweep": {"registration.max_iterations": [10, 100, 1000]},
+      "metrics": ["transform_error", "time_s"]})";
 
 TEST(StageCache, OneComputationPerViewAndTheSameRecords) {
     test::TempDir dir;
@@ -220,15 +256,7 @@ TEST(StageCache, OneComputationPerViewAndTheSameRecords) {
 // seed comes from its whole entry). Every record equals the one computed without the cache.
 TEST(StageCache, SeedFreeDetectionsAreSharedAcrossFixedCountSettings) {
     test::TempDir dir;
-    const Plan plan = plan_in(dir, R"({"name": "fixed_counts", "seed": 4,
-      "dataset": {"generator": "lidar_street", "params": {"scans": 4, "spacing_m": 3.0},
-                  "pairs": {"gap": 1}},
-      "stages": {
-        "voxel": [{"method": "voxel_grid", "params": {"leaf_m": 0.4}}],
-        "detector": [{"method": "test_slow_seed_free"}, {"method": "test_slow_seeded"}]
-      },
-      "sweep": {"detector.keypoints": [4, 16, 5000], "detector.keypoint_order": ["response", "random"]},
-      "metrics": ["repeatability", "time_s"]})");
+    const Plan plan = plan_in(dir, kFixedCountsManifest);
     ASSERT_EQ(plan.runs.size(), 36u);  // 3 pairs x 2 detectors x 3 counts x 2 orders
     g_seed_free_calls = 0, g_seeded_calls = 0;
     const std::vector<ojson> reference = records_without_cache(plan);
@@ -251,17 +279,7 @@ TEST(StageCache, SeedFreeDetectionsAreSharedAcrossFixedCountSettings) {
 // the keypoints it kept, is cached like a detector's); every record equals the one without it.
 TEST(StageCache, DescriptorsAreSharedAcrossAlignerSettings) {
     test::TempDir dir;
-    const Plan plan = plan_in(dir, R"({"name": "aligner_sweep", "seed": 6,
-      "dataset": {"generator": "lidar_street", "params": {"scans": 4, "spacing_m": 3.0},
-                  "pairs": {"gap": 1}},
-      "stages": {
-        "voxel": [{"method": "voxel_grid", "params": {"leaf_m": 0.4}}],
-        "detector": [{"method": "uniform", "params": {"leaf_m": 2.0, "keypoints": 64}}],
-        "descriptor": [{"method": "test_slow_descriptor"}],
-        "registration": [{"method": "ransac", "params": {"inlier_threshold_m": 1.0}}]
-      },
-      "sweep": {"registration.max_iterations": [10, 100, 1000]},
-      "metrics": ["transform_error", "time_s"]})");
+    const Plan plan = plan_in(dir, kAlignerSweepManifest);
     ASSERT_EQ(plan.runs.size(), 9u);
     g_descriptor_calls = 0;
     const std::vector<ojson> reference = records_without_cache(plan);
@@ -276,6 +294,42 @@ TEST(StageCache, DescriptorsAreSharedAcrossAlignerSettings) {
         expect_records_with_cache(plan, dir, jobs, reference);
         EXPECT_EQ(g_descriptor_calls.load(), 4) << "one per distinct scan";
     }
+}
+
+// The same sharing across worker processes (isolated runs, the CLI's default): detections and
+// descriptions go through the disk tier; every record equals the uncached one. One worker
+// computes what one process does; two compute each at most once per worker.
+TEST(StageCache, IsolatedWorkersShareDetectionsAndDescriptions) {
+    test::TempDir dir;
+    const std::string calls = dir.file("calls.txt");
+    auto count_calls = [&] {
+        std::map<std::string, int> n;
+        std::ifstream in(calls);
+        for (std::string l; std::getline(in, l);) ++n[l];
+        std::remove(calls.c_str());
+        return n;
+    };
+    const Plan counts = plan_in(dir, kFixedCountsManifest);
+    const Plan aligner = plan_in(dir, kAlignerSweepManifest);
+    const std::vector<ojson> counts_ref = records_without_cache(counts);
+    const std::vector<ojson> aligner_ref = records_without_cache(aligner);
+    setenv("PCB_TEST_CALL_LOG", calls.c_str(), 1);
+    count_calls();
+    for (int jobs : {1, 2}) {
+        SCOPED_TRACE(jobs);
+        test::TempDir out, out2;
+        expect_records_with_cache(counts, out, jobs, counts_ref, true);
+        auto n = count_calls();
+        EXPECT_LE(n["test_slow_seed_free"], 4 * jobs) << "one per scan and worker";
+        EXPECT_GE(n["test_slow_seed_free"], 4);
+        EXPECT_LE(n["test_slow_seeded"], 24 * jobs) << "one per scan, setting and worker";
+        EXPECT_GE(n["test_slow_seeded"], 24);
+        expect_records_with_cache(aligner, out2, jobs, aligner_ref, true);
+        n = count_calls();
+        EXPECT_LE(n["test_slow_descriptor"], 4 * jobs) << "one per scan and worker";
+        EXPECT_GE(n["test_slow_descriptor"], 4);
+    }
+    unsetenv("PCB_TEST_CALL_LOG");
 }
 
 }  // namespace
