@@ -199,7 +199,7 @@ std::vector<float> twin_row(const std::vector<Vec3f>& pts, const std::vector<Vec
 
 // ---- Comparisons. ----
 struct Agreement {
-    size_t rows = 0, nan_mismatch = 0, within = 0;
+    size_t rows = 0, nan_mismatch = 0, within = 0, tight = 0;  // within 1e-3, within 1e-5
     double worst = 0;
 };
 
@@ -220,6 +220,7 @@ Agreement compare(const Features& a, const Features& b) {
         for (int j = 0; j < a.dim; ++j) d = std::max(d, double(std::fabs(x[j] - y[j])));
         g.worst = std::max(g.worst, d);
         g.within += d <= 1e-3;
+        g.tight += d <= 1e-5;
     }
     return g;
 }
@@ -231,18 +232,22 @@ void expect_close(const Agreement& g, const char* what, size_t min_rows) {
     EXPECT_GE(g.rows, min_rows) << what << ": a comparison of too few rows";
     EXPECT_EQ(g.nan_mismatch, 0u) << what;
     EXPECT_GE(double(g.within), 0.999 * double(g.rows)) << what;
+    // Rows agree to float rounding (~1e-6; 1e-3 is the issue's bar for a neighbour across a bin
+    // edge): a systematic error far below 1e-3 still fails here.
+    EXPECT_GE(double(g.tight), 0.99 * double(g.rows)) << what << ": rows within 1e-5";
 }
 
 // Every `step`-th point as a keypoint (its source index), plus one keypoint off the cloud
-// (source index -1, position between two points).
+// (source index -1, between two points and nearer the second: no tie for the nearest point).
 Keypoints every(const Cloud& c, size_t step) {
+    step = std::max<size_t>(1, step);
     Keypoints kp;
     for (size_t i = 0; i < c.size(); i += step) {
         kp.points.push_back(c.points[i]);
         kp.source_index.push_back(static_cast<int64_t>(i));
         kp.response.push_back(1.0f);
     }
-    kp.points.push_back(0.5f * (c.points[0] + c.points[1]));
+    kp.points.push_back(0.3f * c.points[0] + 0.7f * c.points[1]);
     kp.source_index.push_back(-1);
     kp.response.push_back(1.0f);
     return kp;
@@ -345,8 +350,49 @@ TEST(ShotKernel, SmallNeighbourhoodsAreUndefinedAsInPcl) {
     const Features a = run_descriptor("shot", c, kp, p), b = run_descriptor("shot_pcl", c, kp, p);
     ASSERT_FALSE(std::isnan(a.data[0]));
     expect_close(compare(a, b), "six points", 1);
+    // A frame from a larger radius (all eight points) but a histogram radius holding three (the
+    // query and two at a non-zero distance, which would vote): the histogram's own "fewer than
+    // 5" rule gives NaN, in PCL too.
+    c.points.push_back({0.02f, 0, 0});
+    c.points.push_back({0, 0.02f, 0.001f});
+    c.normals.resize(c.points.size(), Vec3f(0, 0, 1));
+    const json small = {{"radius_m", 0.06}, {"lrf_radius_m", 0.5}};
+    for (const char* m : {"shot", "shot_pcl"})
+        EXPECT_TRUE(std::isnan(run_descriptor(m, c, kp, small).data[0])) << m;
+    // A keypoint far off the surface (z 1e30: the grid's cell range is clamped before its cast)
+    // has no neighbours: NaN.
+    Keypoints far;
+    far.points = {{0.05f, 0.05f, 1e30f}};
+    far.source_index = {-1};
+    far.response = {1.0f};
+    EXPECT_TRUE(std::isnan(run_descriptor("shot", c, far, p).data[0]));
 }
 
+// The per-view surface memo: a cloud of the same size with other colours or other normals is
+// another surface (its rows agree with PCL's on the changed cloud, not with the memoised one).
+TEST(ShotKernel, MemoSeesChangedColoursAndNormals) {
+    const Cloud c = with_normals(test::room_view_crop(0.2), 0.05);
+    const Keypoints kp = every(c, c.size() / 60);
+    const json p = {{"radius_m", 0.08}};
+    const Features first = run_descriptor("shot_color", c, kp, p);
+    Cloud recoloured = c;
+    for (size_t i = 0; i < c.size(); ++i) recoloured.colors[i] = c.colors[(i * 7 + 3) % c.size()];
+    const Features a = run_descriptor("shot_color", recoloured, kp, p);
+    EXPECT_NE(a.data, first.data);
+    expect_close(compare(a, run_descriptor("shot_color_pcl", recoloured, kp, p)),
+                 "recoloured crop vs PCL", 55);
+    Cloud turned = c;
+    for (size_t i = 0; i < c.size(); i += 2) turned.normals[i] = -c.normals[i];
+    const Features b = run_descriptor("shot", turned, kp, p);
+    EXPECT_NE(b.data, run_descriptor("shot", c, kp, p).data);
+    expect_close(compare(b, run_descriptor("shot_pcl", turned, kp, p)),
+                 "half the normals flipped vs PCL", 55);
+}
+
+// Pure white: PCL's RGB2CIELAB indexes its f table at int(1.0f * 4000) = 4000, one past its
+// end (undefined behaviour; in Debian's libpcl_features it reads the next table's 0.0 and gives
+// Lab (-16, 120, -120)); ours takes the last entry, the CIELab of white. The one colour of 2^24
+// where the two differ (shot_kernel.cpp rgb_to_lab).
 TEST(ShotKernel, CieLabOfKnownColours) {
     float L, A, B;
     shot::rgb_to_lab(255, 255, 255, L, A, B);

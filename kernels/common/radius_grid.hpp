@@ -63,8 +63,9 @@ void RadiusGrid::for_ranges(float qx, float qy, float qz, const F& fn) const {
             const double gy = gap(1, iy), rest = rr * rr - gx * gx - gy * gy;
             if (rest < 0) continue;
             const double zr = std::sqrt(rest);
-            const double zlo = std::max(-1.0, std::floor((q[2] - zr - min[2]) / h)),
-                         zhi = std::min(1e15, std::floor((q[2] + zr - min[2]) / h));
+            // Both clamped on both sides, so that a far query (|z| ~ 1e30) casts in range.
+            const double zlo = std::clamp(std::floor((q[2] - zr - min[2]) / h), -1.0, 1e15),
+                         zhi = std::clamp(std::floor((q[2] + zr - min[2]) / h), -1.0, 1e15);
             const int64_t z0 = std::max({int64_t{0}, c[2] - reach, static_cast<int64_t>(zlo)});
             const int64_t z1 = std::min({dims[2] - 1, c[2] + reach, static_cast<int64_t>(zhi)});
             if (z0 > z1) continue;

@@ -294,7 +294,7 @@ void rgb_to_lab(uint8_t r, uint8_t g, uint8_t b, float& L, float& A, float& B2) 
     const float y = fr * 0.212671f + fg * 0.715160f + fb * 0.072169f;
     const float z = fr * 0.019334f + fg * 0.119193f + fb * 0.950227f;
     float vx = x / 0.95047f, vy = y, vz = z / 1.08883f;
-    auto f = [&](float v) {
+    auto f = [&](float v) {  // PCL's sXYZ_LUT[int(v * 4000)]; white's 4000 is past its end
         const int i = static_cast<int>(v * 4000);
         return t.f[static_cast<size_t>(std::min(3999, std::max(0, i)))];
     };

@@ -15,9 +15,14 @@
 //   interpolation — 32 spatial volumes (8 azimuth sectors x 2 elevations x 2 radial shells) x 11
 //   values of the cosine between its normal and the frame's z (10 bins, PCL's indexing) — and,
 //   for SHOTRGB, 32 x 31 values of its CIELab L1 colour distance to the query's colour (PCL's
-//   RGB2CIELAB with its look-up tables); the row is then divided by its L2 norm. The maths is
+//   RGB2CIELAB with its look-up tables; pure white, where PCL reads one past the end of its table,
+//   gets the table's last entry, L = 100); the row is then divided by its L2 norm. The maths is
 //   PCL's line for line (float projections, double angles, float bins), so rows agree to float
-//   rounding; the sums run in the grid's order, not FLANN's sorted order.
+//   rounding; the sums run in the grid's order, not FLANN's sorted order. On exactly degenerate
+//   neighbourhoods (a synthetic lattice whose differences project to exactly 0 on an axis, or
+//   equal eigenvalues) that order can flip a frame axis relative to PCL's (found in review: 23 of
+//   229 rows of a checkerboard lattice); measured scans' noise makes such ties improbable (none
+//   on the test crops).
 // The speed comes from the radius grid (kernels/common/radius_grid.hpp: no neighbour list built or
 // sorted by a k-d tree; sorted only in the rare tie of the frame's sign), one neighbour pass
 // serving the frame and the histogram when R_lrf = R (PCL searches twice), the CIELab colours
