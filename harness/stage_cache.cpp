@@ -1,5 +1,7 @@
 #include "harness/stage_cache.hpp"
 
+#include <cstdio>
+#include <cstring>
 #include <filesystem>
 
 #include "core/error.hpp"
@@ -13,21 +15,51 @@ namespace {
 constexpr double kKeepAboveSeconds = 0.02;
 constexpr size_t kHexSize = 64;
 
-// A disk-tier file: SHA-256 of the key, SHA-256 of the payload (hex), the payload
+// A 64-bit checksum of a payload against accidental damage (not an adversary): four
+// independent lanes of 8-byte words, multiply-rotate as in xxHash64, then the tail and the length
+// mixed in. Written here because SHA-256 (core/hash) runs at ~100 MB/s, as slow as computing some
+// of the outputs it would guard, and no allowed library has a fast hash.
+uint64_t checksum64(const char* p, size_t n) {
+    constexpr uint64_t k1 = 0x9e3779b185ebca87ULL, k2 = 0xc2b2ae3d27d4eb4fULL;
+    auto round = [&](uint64_t h, uint64_t w) {
+        h += w * k2;
+        return ((h << 31) | (h >> 33)) * k1;
+    };
+    uint64_t h[4] = {k1 + k2, k2, 0, 0 - k1};
+    size_t i = 0;
+    for (; i + 32 <= n; i += 32)
+        for (int j = 0; j < 4; ++j) {
+            uint64_t w;
+            std::memcpy(&w, p + i + 8 * j, 8);
+            h[j] = round(h[j], w);
+        }
+    uint64_t out = splitmix64(h[0]) ^ splitmix64(h[1] + 1) ^ splitmix64(h[2] + 2) ^
+                   splitmix64(h[3] + 3) ^ splitmix64(n);
+    for (; i < n; ++i) out = splitmix64(out ^ static_cast<unsigned char>(p[i]));
+    return out;
+}
+
+std::string checksum_hex(const char* p, size_t n) {
+    char buf[17];
+    std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(checksum64(p, n)));
+    return std::string(buf, 16);
+}
+
+// A disk-tier file: SHA-256 of the key (hex), the payload's checksum (hex), the payload
 // (encode_stage_output). A file written for another key (a hash-named file copied or left by an
 // older run) or with a flipped byte anywhere is refused, so the output is computed again.
 std::string disk_file_bytes(const std::string& key, const std::string& payload) {
-    return sha256_hex(key) + sha256_hex(payload) + payload;
+    return sha256_hex(key) + checksum_hex(payload.data(), payload.size()) + payload;
 }
 
 StageOutput decode_disk_file(const std::string& key, const std::string& bytes,
                              const std::string& where) {
-    if (bytes.size() < 2 * kHexSize || bytes.compare(0, kHexSize, sha256_hex(key)) != 0)
+    constexpr size_t kHead = kHexSize + 16;
+    if (bytes.size() < kHead || bytes.compare(0, kHexSize, sha256_hex(key)) != 0)
         throw Error(where + ": not this key's stage-cache file");
-    const std::string payload = bytes.substr(2 * kHexSize);
-    if (bytes.compare(kHexSize, kHexSize, sha256_hex(payload)) != 0)
+    if (bytes.compare(kHexSize, 16, checksum_hex(bytes.data() + kHead, bytes.size() - kHead)) != 0)
         throw Error(where + ": damaged (checksum)");
-    return decode_stage_output(payload, where);
+    return decode_stage_output(bytes.substr(kHead), where);
 }
 }  // namespace
 
