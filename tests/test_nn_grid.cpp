@@ -90,6 +90,36 @@ TEST(NnGrid, QueriesFarOutsideTheTargetAndDegenerateTargets) {
     EXPECT_THROW(NnGrid(std::vector<Vec3f>{}), Error);
 }
 
+// Review findings: a query far enough that the old finite padding (1e18) would have won; scales
+// where float squared distances underflow to 0 (coordinates ~1e-25) or overflow to +inf (a
+// query 2e19 away from a target whose rings 0-4 are empty, so the k-d tree path runs).
+TEST(NnGrid, ExactAtExtremeMagnitudes) {
+    expect_exact({Vec3f(1e18f, 1e18f, 1e18f), Vec3f(6e17f, 6e17f, 6e17f)}, {Vec3f(1, 2, 3)},
+                 "one target, queries near the padding");
+    for (size_t n : {3000u, 3001u, 3002u, 3003u})
+        expect_exact({Vec3f(1e18f, 1e18f, 1e18f)}, random_points(n, n), "cube, query at 1e18");
+    for (const float scale : {1e-25f, 1e-30f})
+        expect_exact(random_points(2000, 7, scale), random_points(5000, 8, scale), "tiny cube");
+    std::mt19937_64 rng(9);
+    std::uniform_real_distribution<double> angle(0, 2 * M_PI), radius(2e13, 2.2e13);
+    std::vector<Vec3f> annulus(3000);
+    for (auto& p : annulus) {
+        const double a = angle(rng), r = radius(rng);
+        p = Vec3f(float(r * std::cos(a)), float(r * std::sin(a)), 0.f);
+    }
+    expect_exact({Vec3f(0, 0, 2e19f), Vec3f(0, 0, 1e19f), Vec3f(1e13f, 0, 0)}, annulus,
+                 "annulus, queries overflowing float squared distances");
+}
+
+// Enough queries that distances() really splits them over threads (the cases above are below
+// its 4096-per-thread grain), some of them far outliers that take the k-d tree path, whose tree
+// the threads build on first need.
+TEST(NnGrid, ThreadsChangeNothingOnManyQueriesWithFarOnes) {
+    std::vector<Vec3f> q = random_points(20000, 11);
+    for (const Vec3f& far : random_points(64, 12, 1e4f)) q.push_back(far);
+    expect_exact(q, random_points(5000, 13), "20064 queries, 64 far");
+}
+
 TEST(NnGrid, ClusteredTargetWithOutliers) {
     // A dense cluster and a few far points: the cell edge follows the cluster, far queries walk
     // many empty rings.

@@ -17,7 +17,7 @@ namespace pcb {
 namespace {
 
 constexpr double kPerCell = 10.0;  // target points per occupied cell (8-12 were fastest)
-constexpr size_t kPad = 8;         // far points after the sorted ones
+constexpr size_t kPad = 8;         // +inf points after the sorted ones
 constexpr int64_t kRings = 4;      // rings searched before a far query goes to the k-d tree
 
 }  // namespace
@@ -95,7 +95,10 @@ NnGrid::NnGrid(const std::vector<Vec3f>& target) {
         std::vector<uint32_t> next(row_first.begin(), row_first.end() - 1);
         for (size_t k = 0; k < n; ++k) by_row[next[row[k]]++] = static_cast<uint32_t>(k);
     }
-    x_.assign(n + kPad, 1e18f), y_.assign(n + kPad, 1e18f), z_.assign(n + kPad, 1e18f);
+    // Padding read by the 4-lane loops past a row's end: +inf, never nearer than a real point
+    // (its float and double squared distances are +inf for every finite query).
+    constexpr float kInf = std::numeric_limits<float>::infinity();
+    x_.assign(n + kPad, kInf), y_.assign(n + kPad, kInf), z_.assign(n + kPad, kInf);
     row_cells_.assign(nrow + 1, 0);
     cell_x_.clear(), cell_start_.clear();
     for (size_t r = 0; r < nrow; ++r) {
@@ -148,8 +151,15 @@ double NnGrid::far(const Vec3f& p, double best) const {
         return dx * dx + dy * dy + dz * dz;
     };
     best = std::min(best, d2(j));
-    for (const size_t k : tree_->within(p, std::sqrt(best) * (1 + 1e-5) + 1e-30))
-        best = std::min(best, d2(k));
+    const double radius = std::sqrt(best) * (1 + 1e-5) + 1e-30;
+    // Beyond ~1.8e19 the tree's float squared distances overflow to +inf: it then picks no point
+    // by distance (nearest() falls back to index 0, within() finds nothing). Every point, in
+    // double.
+    if (!(radius * radius < 0.5 * double(std::numeric_limits<float>::max()))) {
+        for (size_t k = 0; k < points_.size(); ++k) best = std::min(best, d2(k));
+        return std::sqrt(best);
+    }
+    for (const size_t k : tree_->within(p, radius)) best = std::min(best, d2(k));
     return std::sqrt(best);
 }
 
@@ -191,7 +201,7 @@ double NnGrid::nearest(const Vec3f& p, const int64_t c[3], const Block& blk) con
         return std::max(0.0, bound - slack_);
     };
     // The exact double minimum over the points of [b, e) (plus up to 3 after e: real target points
-    // or far padding, harmless in a minimum over the target) whose float squared distance is at
+    // or +inf padding, harmless in a minimum over the target) whose float squared distance is at
     // most `keep`.
     double best = std::numeric_limits<double>::infinity();
     auto exact_one = [&](uint32_t k) {
@@ -239,7 +249,8 @@ double NnGrid::nearest(const Vec3f& p, const int64_t c[3], const Block& blk) con
     for (int k = 0; k < blk.n; ++k) {
         const Block::Row& row = blk.rows[k];
         const double gy = gap(1, row.iy), gz = gap(2, row.iz);
-        if (gy * gy + gz * gz > double(mf) * (1 + 2e-6)) continue;
+        // (+1e-30: float squared distances that underflow to 0 must not prune positive gaps.)
+        if (gy * gy + gz * gz > double(mf) * (1 + 2e-6) + 1e-30) continue;
         rows[nrows++] = {row.b, row.e};
         float_min(row.b, row.e);
     }
