@@ -23,12 +23,25 @@ std::shared_ptr<const T> cached(const MetricInput& in, std::shared_ptr<const T> 
 }
 }  // namespace
 
+void require_finite(const std::vector<Vec3f>& points, const char* metric, const char* what) {
+    size_t bad = 0, first = 0;
+    for (size_t i = 0; i < points.size(); ++i)
+        if (!points[i].allFinite() && bad++ == 0) first = i;
+    if (bad > 0)
+        throw Error(std::string(metric) + ": " + what + " has " + std::to_string(bad) +
+                    " non-finite point(s) (the first at index " + std::to_string(first) +
+                    "); surface distances need finite points: drop them first (e.g. a "
+                    "pass_through stage)");
+}
+
 std::shared_ptr<const TwoWayDistances> two_way_distances(const MetricInput& in,
                                                          const char* metric) {
     if (!in.pred || in.pred->empty())
         throw Error(std::string(metric) + ": the method output P is empty");
     if (!in.gt || in.gt->empty())
         throw Error(std::string(metric) + ": no ground-truth points G (the dataset gives none)");
+    require_finite(in.pred->points, metric, "the method output P");
+    require_finite(in.gt->points, metric, "the ground truth G");
     return cached(in, &MetricCache::distances, [&] {
         // Exact NN distances from a uniform grid over each side (kernels/common/nn_grid.hpp).
         auto d = std::make_shared<TwoWayDistances>();

@@ -26,6 +26,10 @@ struct MetricCache {
 std::shared_ptr<MetricCache> make_metric_cache();
 
 /// d(p, G) and d(g, P); throws naming `metric` when P or G is empty.
+/// Throws pcb::Error naming the metric, `what` and the first non-finite point's index when
+/// `points` holds one (the surface distances are defined on finite points only).
+void require_finite(const std::vector<Vec3f>& points, const char* metric, const char* what);
+
 std::shared_ptr<const TwoWayDistances> two_way_distances(const MetricInput& in, const char* metric);
 
 /// The BVH of the ground-truth mesh; throws naming `metric` when there is no mesh or no face.

@@ -6,7 +6,7 @@
 #include <numeric>
 
 #include "core/error.hpp"
-#include "core/knn.hpp"
+#include "kernels/common/nn_grid.hpp"
 #include "metrics/cache.hpp"
 #include "metrics/pooling.hpp"
 
@@ -39,15 +39,16 @@ std::vector<Vec3f> normalised(const std::vector<Vec3f>& pts) {
 }
 
 double mean_sq_nn(const std::vector<Vec3f>& from, const std::vector<Vec3f>& to, int threads) {
-    const KdTree tree(to);
-    double s = 0;
-    for (double d : nn_distances(from, tree, threads)) s += d * d;
+    double s = 0;  // exact NN distances, as every surface distance (kernels/common/nn_grid.hpp)
+    for (double d : NnGrid(to).distances(from, threads)) s += d * d;
     return s / static_cast<double>(from.size());
 }
 
 std::map<std::string, double> chamfer_l2sq_sum(const MetricInput& in, const Params&) {
     if (!in.pred || in.pred->empty()) throw Error("chamfer_l2sq_sum: the method output P is empty");
     if (!in.gt || in.gt->empty()) throw Error("chamfer_l2sq_sum: no ground-truth points G");
+    require_finite(in.pred->points, "chamfer_l2sq_sum", "the method output P");
+    require_finite(in.gt->points, "chamfer_l2sq_sum", "the ground truth G");
     const auto p = normalised(in.pred->points), g = normalised(in.gt->points);
     return {{"chamfer_l2sq_sum", mean_sq_nn(p, g, in.threads) + mean_sq_nn(g, p, in.threads)}};
 }

@@ -51,6 +51,29 @@ TEST(SurfaceMetrics, IdenticalSetsAreZeroDistanceAndFullScore) {
     EXPECT_EQ(at(compute("fscore", in), "fscore@0.01"), 1.0);  // tau defaults to 0.01
 }
 
+// A non-finite point in P or G is an error naming the metric and the point, for every surface
+// distance (before: Chamfer NaN, F-score a silent miss, Hausdorff depending on the point order).
+TEST(SurfaceMetrics, NonFinitePointsAreErrorsNamingThem) {
+    const Cloud g = random_cloud(200, 2);
+    Cloud p = random_cloud(200, 3);
+    p.points[17].y() = std::numeric_limits<float>::quiet_NaN();
+    for (const char* m : {"chamfer_l1_avg", "hausdorff", "fscore", "chamfer_l2sq_sum"}) {
+        for (const bool in_p : {true, false}) {
+            SCOPED_TRACE(std::string(m) + (in_p ? " P" : " G"));
+            try {
+                compute(m, in_p ? input(&p, &g) : input(&g, &p));
+                ADD_FAILURE() << "no error";
+            } catch (const Error& e) {
+                const std::string what = e.what();
+                EXPECT_NE(what.find(m), std::string::npos) << what;
+                EXPECT_NE(what.find("index 17"), std::string::npos) << what;
+                EXPECT_NE(what.find(in_p ? "method output P" : "ground truth G"), std::string::npos)
+                    << what;
+            }
+        }
+    }
+}
+
 // A 6 x 6 x 6 grid with spacing 1 and the same grid shifted by t (dyadic, |t| = 0.286...):
 // every point's nearest neighbour is its shifted twin, at distance |t|.
 TEST(SurfaceMetrics, ShiftedGridGivesTheShift) {
