@@ -4,7 +4,9 @@
 // the k-d tree path (core/knn.hpp nn_distances) on a million-point-like case.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <random>
 
@@ -118,6 +120,19 @@ TEST(NnGrid, ThreadsChangeNothingOnManyQueriesWithFarOnes) {
     std::vector<Vec3f> q = random_points(20000, 11);
     for (const Vec3f& far : random_points(64, 12, 1e4f)) q.push_back(far);
     expect_exact(q, random_points(5000, 13), "20064 queries, 64 far");
+}
+
+// A dense blob and one far outlier (review finding: the cell edge was measured once, so the blob
+// stayed in about one cell and every query scanned it all: 21 s for 200k x 200k). Exact, and the
+// time printed (not asserted).
+TEST(NnGrid, DenseBlobWithOneFarOutlier) {
+    std::vector<Vec3f> t = random_points(20000, 21, 0.005f);
+    t.push_back(Vec3f(1000, 0, 0));
+    const std::vector<Vec3f> q = random_points(2000, 22, 0.005f);
+    const auto t0 = std::chrono::steady_clock::now();
+    expect_exact(q, t, "blob + outlier");
+    std::printf("blob + outlier: %.3f s (with the brute force)\n",
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
 }
 
 TEST(NnGrid, ClusteredTargetWithOutliers) {

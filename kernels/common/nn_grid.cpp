@@ -2,6 +2,7 @@
 #include "kernels/common/nn_grid.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -70,8 +71,25 @@ NnGrid::NnGrid(const std::vector<Vec3f>& target) {
             occupied += s == 0;
             s = 1;
         }
-        const double mean = double(n) / double(occupied);
+        double mean = double(n) / double(occupied);
         if (mean > kPerCell) h *= std::sqrt(kPerCell / mean);
+        // A clustered target (a dense blob and a far outlier: the box is mostly empty) still
+        // packs the blob into a few cells after one step: measure again at the new edge (the
+        // occupied cells counted by sorting, the grid being too large to hold densely) until
+        // the mean is near kPerCell. Without it, one outlier made queries O(n) each.
+        const bool clustered = mean > 100 * kPerCell;
+        for (int it = 0; clustered && it < 8; ++it) {
+            std::vector<std::array<int64_t, 3>> cells(n);
+            for (size_t k = 0; k < n; ++k)
+                for (int a = 0; a < 3; ++a)
+                    cells[k][size_t(a)] =
+                        static_cast<int64_t>(std::floor((target[finite[k]][a] - lo_[a]) / h));
+            std::sort(cells.begin(), cells.end());
+            const size_t distinct = size_t(std::unique(cells.begin(), cells.end()) - cells.begin());
+            mean = double(n) / double(distinct);
+            if (mean <= 2 * kPerCell) break;
+            h *= std::max(0.05, std::sqrt(kPerCell / mean));
+        }
     }
     const double rows_limit = std::max(double(1 << 20), 4.0 * double(n));
     while (count_of(h, 2) > rows_limit) h *= 1.25;
