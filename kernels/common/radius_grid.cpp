@@ -1,5 +1,7 @@
 #include "kernels/common/radius_grid.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <limits>
 
 #include "core/error.hpp"
@@ -32,7 +34,8 @@ RadiusGrid make_radius_grid(const std::vector<Vec3f>& points, double r, size_t p
             hi[a] = std::max(hi[a], double(points[i][a]));
     // Cell r/2 (a 5^3 stencil, pruned by box distance) unless the grid would exceed 8 cells per
     // point (and 2^20): then coarser cells, searched further.
-    const double limit = std::max(double(1 << 20), 8.0 * double(n));
+    // (And below 2^32 cells: cell ids are 32-bit; binding only above ~5e8 points.)
+    const double limit = std::min(std::max(double(1 << 20), 8.0 * double(n)), 4294967000.0);
     double h = r / 2;
     auto cells = [&](double hh) {
         double c = 1;
@@ -41,7 +44,7 @@ RadiusGrid make_radius_grid(const std::vector<Vec3f>& points, double r, size_t p
     };
     while (cells(h) > limit) h *= 1.5;
     g.h = h;
-    g.reach = static_cast<int>(std::ceil(r / h - 1e-12));
+    g.reach = std::max(1, static_cast<int>(std::ceil(r / h - 1e-12)));
     for (int a = 0; a < 3; ++a) {
         g.min[a] = lo[a];
         g.dims[a] = static_cast<int64_t>(std::floor((hi[a] - lo[a]) / h)) + 1;

@@ -6,7 +6,15 @@
 //   pair, source chosen by acos|n.d|; f1 = atan2(w.n2, u.n2), f2 = v.n2, f3 = u.d/|d|), binned
 //   11 per feature with PCL's formulas (f1: floor(11 (f1 + pi) / 2pi), f2, f3: floor(11 (f + 1)
 //   / 2), clamped), each bin holding 100 / (|N(p)| - 1) per pair; a pair with coincident points or
-//   a zero d x u counts in |N(p)| but in no bin;
+//   a zero d x u counts in |N(p)| but in no bin. Known, not yet fixed (review 2026-12-24): PCL's
+//   FPFHEstimation::computePairFeatures ignores pcl::computePairFeatures' false and bins such a
+//   pair at f = (0, 0, 0) (bins 5, 16, 27), so rows next to exactly duplicated points differ from
+//   PCL's (a sphere with every point doubled: up to 0.45 per bin); measured views have no such
+//   pairs. The fix (and the naive twin's) changes outputs, so it waits for the next regeneration
+//   of the fpfh reports, with a version bump. Also: the vectorised pair loop casts t1..t3 to int
+//   before its exact-path test, NaN for a coincident pair (undefined in C++, INT_MIN from x86's
+//   cvttps2dq; the pair takes the exact path either way); a clamp before the cast stopped GCC
+//   vectorising the loop (3x slower), so it is left as is;
 // - FPFH(k): sum over the neighbours q of k with a non-zero distance of SPFH(q) / d^2(k, q), each
 //   11-bin part scaled to sum to 100 (a part with sum 0 stays 0).
 // The speed comes from a uniform grid (cell r/2, points sorted by cell so that a z run of cells is

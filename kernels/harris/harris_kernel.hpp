@@ -15,6 +15,12 @@
 // The one difference from PCL: its sums run over FLANN's sorted-by-distance neighbour list, ours
 // over the grid's order in 8 interleaved partial sums (fixed, so the result does not depend on
 // threads); the covariances differ by float rounding only (tests/test_harris_kernel.cpp).
+// Known, not yet fixed (found in review 2026-12-24; fixing changes detections at rare ties, so it
+// waits for the next regeneration of the reports that use harris3d, with a version bump):
+// PCL's setRadius takes a float, so its test is d^2 < float(double(float(r))^2), one float ulp
+// above ours for r = 0.05, 0.1, 0.2, 0.4, 0.9 (a pair at exactly float(r^2) is PCL's neighbour,
+// not ours: on a 0.01 m lattice at r = 0.05, 599 of 900 responses differ by up to 3e-3); and a
+// normal counts as defined here when all three components are finite, in PCL when normal_x is.
 // The speed comes from the radius grid (kernels/common/radius_grid.hpp, no neighbour list built
 // or sorted) and from sharing: the covariances are a function of the surface (points + normals)
 // and r only, so one Surface serves every response (methods/detectors/harris3d.cpp memoises it:
