@@ -9,6 +9,7 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <set>
 
@@ -241,6 +242,16 @@ TEST(HarrisKernel, ResultDoesNotDependOnThreadsOrOnSharedCovariances) {
             for (size_t k = 0; k < one.size(); ++k)
                 EXPECT_EQ(r[size_t(one.source_index[k])], one.response[k]);
         }
+    }
+    // The covariances themselves at 1 and 3 threads, each Surface built afresh (the calls above
+    // share the memo's): every response of every point, and the suppression, bit for bit.
+    const harris::Surface s1(c.points, c.normals, 0.05, 1), s3(c.points, c.normals, 0.05, 3);
+    for (const auto w : {harris::Response::harris, harris::Response::noble, harris::Response::lowe,
+                         harris::Response::tomasi}) {
+        const std::vector<float> a = s1.response(w), b = s3.response(w);
+        ASSERT_EQ(a.size(), b.size());
+        EXPECT_EQ(0, std::memcmp(a.data(), b.data(), a.size() * sizeof(float)));
+        EXPECT_EQ(s1.local_maxima(a, -1.0f, 1), s3.local_maxima(b, -1.0f, 3));
     }
 }
 
