@@ -91,7 +91,8 @@ NnGrid::NnGrid(const std::vector<Vec3f>& target) {
             h *= std::max(0.05, std::sqrt(kPerCell / mean));
         }
     }
-    const double rows_limit = std::max(double(1 << 20), 4.0 * double(n));
+    // (Rows are indexed by 32 bits: at most 4e9 of them.)
+    const double rows_limit = std::min(std::max(double(1 << 20), 4.0 * double(n)), 4e9);
     while (count_of(h, 2) > rows_limit) h *= 1.25;
     set_cell(h);
     // Rounding of (p - lo) / h and of the bounds: generous against double's 1e-16.
