@@ -99,6 +99,7 @@ TEST(LearnedUpsampler, ExactCountForAnyRatioAndInputsSmallerThanAPatch) {
     with_nan.points[3] = Vec3f(NAN, 0, 0);
     Context ctx{5, 1};
     EXPECT_EQ(apply(tiny_model("up_half"), {{"ratio", 2}}, with_nan, ctx).size(), 998u);
+    EXPECT_EQ(ctx.counts.at("points_nonfinite"), 1.0);
     Cloud only_nan;
     only_nan.points = {Vec3f(NAN, 0, 0)};
     EXPECT_THROW(apply(tiny_model("up_half"), {}, only_nan, ctx), Error);
@@ -115,6 +116,21 @@ TEST(LearnedUpsampler, SameSeedSamePointsAtOneAndTwoThreads) {
     ASSERT_EQ(x.size(), 2100u);
     EXPECT_EQ(x.points, y.points);
     EXPECT_NE(x.points, z.points);  // another seed, other FPS starts, other patches
+}
+
+// Two passes (r = 2, ratio 3): between them the output is cut to r times the first pass's
+// input, so the second pass starts from 1000 points, not the ~2900 the overlapping patches make
+// (without the cut it made 17664 points; with it at most seeds_ratio x r x 1000 = 6000).
+TEST(LearnedUpsampler, PassesAreThinnedInBetween) {
+    std::mt19937_64 rng(17);
+    Cloud in;
+    in.points = ball(500, Vec3d(0, 0, 0), 1.0, rng);
+    Context ctx{3, 1};
+    const Cloud out = apply(tiny_model("up_half"), {{"ratio", 3}}, in, ctx);
+    EXPECT_EQ(out.size(), 1500u);
+    EXPECT_EQ(ctx.counts.at("passes"), 2.0);
+    EXPECT_LE(ctx.counts.at("points_made"), 6000.0);
+    EXPECT_GE(ctx.counts.at("points_made"), 1500.0);
 }
 
 TEST(LearnedUpsampler, ContractViolationsAreErrorsNamingTheFile) {
@@ -144,6 +160,10 @@ TEST(LearnedUpsampler, ContractViolationsAreErrorsNamingTheFile) {
         << message("up_bad_frame");
     EXPECT_NE(message("up_no_ratio").find("pcbench.json/up_ratio is missing"), std::string::npos)
         << message("up_no_ratio");
+    // up_ratio 1 would never reach a ratio above 1 (the passes multiply by it): refused at load.
+    EXPECT_NE(message("up_ratio_one").find("pcbench.json/up_ratio is 1, expected an integer"),
+              std::string::npos)
+        << message("up_ratio_one");
     EXPECT_NE(message("det_shift")
                   .find("pcbench.json/kind is \"detector\", expected "
                         "\"upsampler\""),

@@ -139,7 +139,15 @@ ModelMeta parse_meta(const std::string& text, const std::string& file, ModelKind
                                ", expected [] (upsamplers take coordinates only)");
     m.frame = f.str_in("frame", {upsampler ? "unit_sphere_patch" : "sensor"});
     m.units = upsampler ? f.str("units") : f.str_in("units", {"m"});
-    if (upsampler) m.up_ratio = f.positive_int("up_ratio");
+    if (upsampler) {
+        m.up_ratio = f.positive_int("up_ratio");
+        // 1 would never reach a ratio above 1 (the passes multiply by it); 64 bounds the memory
+        // a patch's output reserves.
+        if (m.up_ratio < 2 || m.up_ratio > 64)
+            f.fail("up_ratio", "is " + std::to_string(m.up_ratio) +
+                                   ", expected an integer from 2 to 64 (output points per input "
+                                   "point of a patch)");
+    }
     if (expected == ModelKind::detector)
         m.ascending = f.str_in("score_order", {"ascending", "descending"}) == "ascending";
     if (expected == ModelKind::descriptor) m.dim = f.positive_int("dim");

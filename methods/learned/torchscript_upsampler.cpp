@@ -9,12 +9,13 @@
 //      (nearest first; a cloud of fewer than P points is one patch, its points in that order
 //      repeated up to P); each patch normalised by its own centroid and farthest point, given to
 //      the model `batch` patches at a time, its rP outputs mapped back;
-//   3. a ratio above the model's r runs passes on the pass's output until r^passes >= ratio
-//      (PU-GAN's x16 = two x4 passes);
-//   4. everything made, mapped back to the input's frame, is cut to exactly round(ratio x N)
-//      points by our exact farthest point sampling (upsample_util.hpp fit_to_target: first pick
-//      the first point made), so any ratio up to seeds_ratio x r^passes is reached by FPS down
-//      from what the passes made.
+//   3. a ratio above the model's r runs passes until r^passes >= ratio (PU-GAN's x16 = two x4
+//      passes), each pass but the last cut by FPS to r times its input (PU-GAN keeps 4N points
+//      after its first x4; the overlapping patches make about seeds_ratio x r times the input);
+//   4. everything the last pass made, mapped back to the input's frame, is cut to exactly
+//      round(ratio x N) points by our exact farthest point sampling (upsample_util.hpp
+//      fit_to_target: first pick the first point made); a shortfall (a small seeds_ratio) is
+//      counted, as are dropped non-finite input points (points_nonfinite).
 // Model calls run on one thread (torchscript_runtime.hpp), the rest is sequential: the same seed
 // gives the same points at any thread count. The output has coordinates only.
 // `pu_net`, `mpu`, `pu_gan` and `gpu_gan` are this adapter with the committed models as defaults.
@@ -72,7 +73,7 @@ struct LearnedUpsampler : CloudStage {
         const size_t n = pts.size();
         const auto want =
             static_cast<size_t>(std::floor(static_cast<double>(n) / static_cast<double>(p) * sr));
-        const size_t seeds_n = std::clamp<size_t>(want, 1, n);
+        const size_t seeds_n = n < p ? 1 : std::clamp<size_t>(want, 1, n);  // n < P: one patch
         const size_t start = uniform_index(rng, n);
         const std::vector<size_t> seeds = farthest_point_sample(pts, seeds_n, start, ctx.threads);
         const KdTree tree(pts);
@@ -112,6 +113,8 @@ struct LearnedUpsampler : CloudStage {
         if (input.empty()) throw Error(method + ": empty input cloud");
         const Cloud in = finite_points(input);
         if (in.empty()) throw Error(method + ": no finite input point");
+        if (in.size() < input.size())
+            ctx.counts["points_nonfinite"] = static_cast<double>(input.size() - in.size());
         const size_t target = upsample_target(in, ratio);
         const ModelMeta& meta = net->meta();
         const auto p =
@@ -129,7 +132,21 @@ struct LearnedUpsampler : CloudStage {
             cur[i] = ((in.points[i].cast<double>() - shape.centre) / shape.scale).cast<float>();
         std::mt19937_64 rng = ctx.rng();
         double patches = 0.0;
-        for (int k = 0; k < passes; ++k) cur = pass(cur, p, sr, rng, ctx, patches);
+        const auto r = static_cast<size_t>(meta.up_ratio);
+        for (int k = 0; k < passes; ++k) {
+            const size_t n_in = cur.size();
+            cur = pass(cur, p, sr, rng, ctx, patches);
+            // Between passes, the r n_in points PU-GAN's x16 keeps (FPS from a seeded start):
+            // the overlapping patches make ~seeds_ratio x r n_in, which would compound per pass.
+            if (k + 1 < passes && cur.size() > r * n_in) {
+                const std::vector<size_t> keep = farthest_point_sample(
+                    cur, r * n_in, uniform_index(rng, cur.size()), ctx.threads);
+                std::vector<Vec3f> thinned;
+                thinned.reserve(keep.size());
+                for (const size_t i : keep) thinned.push_back(cur[i]);
+                cur = std::move(thinned);
+            }
+        }
 
         Cloud made;
         made.points.reserve(cur.size());

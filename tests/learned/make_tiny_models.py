@@ -194,6 +194,7 @@ def main():
     no_ratio = up_meta("x")
     del no_ratio["up_ratio"]
     save(UpHalf(), p("up_no_ratio"), no_ratio)
+    save(UpHalf(), p("up_ratio_one"), up_meta("x", up_ratio=1))
     with open(p("det_shift"), "rb") as f:
         whole = f.read()
     with open(p("corrupt_truncated"), "wb") as f:
